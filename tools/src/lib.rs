@@ -1,0 +1,1 @@
+//! imsynth tools library.

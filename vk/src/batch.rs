@@ -1,0 +1,235 @@
+//! A batch of GPU commands: dispatches (each with a debug label and a pair of timestamps),
+//! fills and barriers, submitted once and waited for with a finite timeout (DESIGN §6).
+
+use crate::buffer::Buffer;
+use crate::context::Context;
+use crate::error::{Result, VkError, VkResultExt};
+use crate::pipeline::ComputePipeline;
+use ash::vk;
+
+/// Upper bound on dispatches per batch (timestamp queries are two per dispatch).
+pub const MAX_DISPATCHES: u32 = 256;
+
+/// GPU time of one labelled dispatch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DispatchTime {
+    /// Debug label of the dispatch.
+    pub label: String,
+    /// Start, in nanoseconds from the batch's first timestamp.
+    pub start_ns: f64,
+    /// Duration in nanoseconds.
+    pub duration_ns: f64,
+}
+
+/// A command buffer being recorded, with its descriptor pool and timestamp queries.
+pub struct Batch<'c> {
+    ctx: &'c Context,
+    cmd: vk::CommandBuffer,
+    descriptor_pool: vk::DescriptorPool,
+    query_pool: vk::QueryPool,
+    fence: vk::Fence,
+    labels: Vec<String>,
+    name: String,
+}
+
+fn barrier(ctx: &Context, cmd: vk::CommandBuffer, src: (vk::PipelineStageFlags, vk::AccessFlags), dst: (vk::PipelineStageFlags, vk::AccessFlags)) {
+    let mb = [vk::MemoryBarrier::default().src_access_mask(src.1).dst_access_mask(dst.1)];
+    // SAFETY: cmd is recording.
+    unsafe { ctx.device().cmd_pipeline_barrier(cmd, src.0, dst.0, vk::DependencyFlags::empty(), &mb, &[], &[]) };
+}
+
+const COMPUTE_RW: (vk::PipelineStageFlags, vk::AccessFlags) = (
+    vk::PipelineStageFlags::COMPUTE_SHADER,
+    vk::AccessFlags::from_raw(vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw()),
+);
+
+impl<'c> Batch<'c> {
+    /// Starts recording a batch named `name`.
+    ///
+    /// # Errors
+    /// A failed Vulkan call.
+    pub fn new(ctx: &'c Context, name: &str) -> Result<Self> {
+        let device = ctx.device();
+        let mut this = Self {
+            ctx,
+            cmd: vk::CommandBuffer::null(),
+            descriptor_pool: vk::DescriptorPool::null(),
+            query_pool: vk::QueryPool::null(),
+            fence: vk::Fence::null(),
+            labels: Vec::new(),
+            name: name.into(),
+        };
+        let sizes = [vk::DescriptorPoolSize::default()
+            .ty(vk::DescriptorType::STORAGE_BUFFER)
+            .descriptor_count(MAX_DISPATCHES * 16)];
+        // SAFETY: valid device and create infos throughout.
+        unsafe {
+            this.descriptor_pool = device
+                .create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(MAX_DISPATCHES).pool_sizes(&sizes), None)
+                .vk("vkCreateDescriptorPool")?;
+            this.query_pool = device
+                .create_query_pool(
+                    &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_DISPATCHES),
+                    None,
+                )
+                .vk("vkCreateQueryPool")?;
+            this.fence = device.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
+            this.cmd = device
+                .allocate_command_buffers(
+                    &vk::CommandBufferAllocateInfo::default()
+                        .command_pool(ctx.command_pool())
+                        .level(vk::CommandBufferLevel::PRIMARY)
+                        .command_buffer_count(1),
+                )
+                .vk("vkAllocateCommandBuffers")?[0];
+            device
+                .begin_command_buffer(this.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+                .vk("vkBeginCommandBuffer")?;
+            device.cmd_reset_query_pool(this.cmd, this.query_pool, 0, 2 * MAX_DISPATCHES);
+        }
+        ctx.set_name(this.cmd, name);
+        ctx.set_name(this.query_pool, name);
+        ctx.begin_label(this.cmd, name);
+        Ok(this)
+    }
+
+    /// Fills `buffer` with the 32-bit `value`, then makes it visible to later dispatches.
+    pub fn fill(&mut self, buffer: &Buffer<'_>, value: u32) {
+        // SAFETY: cmd is recording; the buffer has TRANSFER_DST usage.
+        unsafe { self.ctx.device().cmd_fill_buffer(self.cmd, buffer.handle(), 0, vk::WHOLE_SIZE, value) };
+        barrier(self.ctx, self.cmd, (vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE), COMPUTE_RW);
+    }
+
+    /// Records one dispatch of `pipeline` over `groups` workgroups with `buffers` bound to
+    /// bindings 0.. in order and `push` as push constants, labelled and timed, followed by a
+    /// compute-to-compute barrier.
+    ///
+    /// # Errors
+    /// Wrong binding or push-constant count, a dispatch or binding over the device limits,
+    /// too many dispatches in one batch, or a failed Vulkan call.
+    pub fn dispatch(&mut self, pipeline: &ComputePipeline<'_>, buffers: &[&Buffer<'_>], push: &[u8], groups: [u32; 3], label: &str) -> Result<()> {
+        let ctx = self.ctx;
+        let misuse = |reason: String| VkError::BufferUse { name: label.into(), reason };
+        if buffers.len() != pipeline.bindings() as usize {
+            return Err(misuse(format!("{} buffers for {} bindings of {}", buffers.len(), pipeline.bindings(), pipeline.name())));
+        }
+        if push.len() != pipeline.push_bytes() as usize {
+            return Err(misuse(format!("{} push-constant bytes for {}", push.len(), pipeline.push_bytes())));
+        }
+        if self.labels.len() as u32 >= MAX_DISPATCHES {
+            return Err(misuse(format!("more than {MAX_DISPATCHES} dispatches in batch '{}'", self.name)));
+        }
+        ctx.check_dispatch(label, groups)?;
+        for b in buffers {
+            ctx.check_storage_range(&format!("binding of buffer '{}' in {label}", b.name()), b.size())?;
+        }
+        let (handle, layout, set_layout) = pipeline.handles();
+        let device = ctx.device();
+        let layouts = [set_layout];
+        // SAFETY: the pool has room for MAX_DISPATCHES sets (checked above).
+        let set = unsafe {
+            device.allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.descriptor_pool).set_layouts(&layouts))
+        }
+        .vk("vkAllocateDescriptorSets")?[0];
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> =
+            buffers.iter().map(|b| [vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE)]).collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(set)
+                    .dst_binding(i as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        let query = 2 * self.labels.len() as u32;
+        ctx.begin_label(self.cmd, label);
+        // SAFETY: cmd is recording; every handle belongs to this device and outlives the batch.
+        unsafe {
+            device.update_descriptor_sets(&writes, &[]);
+            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, handle);
+            device.cmd_bind_descriptor_sets(self.cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+            if !push.is_empty() {
+                device.cmd_push_constants(self.cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+            }
+            device.cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.query_pool, query);
+            if groups.iter().all(|&g| g > 0) {
+                device.cmd_dispatch(self.cmd, groups[0], groups[1], groups[2]);
+            }
+            device.cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.query_pool, query + 1);
+        }
+        ctx.end_label(self.cmd);
+        barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW);
+        self.labels.push(label.into());
+        Ok(())
+    }
+
+    /// Ends recording, submits, waits (at most the context's timeout) and returns the GPU time of
+    /// every dispatch in order.
+    ///
+    /// # Errors
+    /// [`VkError::Timeout`] past the limit, [`VkError::DeviceLost`], or a failed call.
+    pub fn submit(self) -> Result<Vec<DispatchTime>> {
+        let ctx = self.ctx;
+        let device = ctx.device();
+        barrier(ctx, self.cmd, COMPUTE_RW, (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ));
+        ctx.end_label(self.cmd);
+        let (queue, _) = ctx.queue();
+        let cmds = [self.cmd];
+        // SAFETY: cmd is fully recorded; the fence is unsignalled.
+        unsafe {
+            device.end_command_buffer(self.cmd).vk("vkEndCommandBuffer")?;
+            device.queue_submit(queue, &[vk::SubmitInfo::default().command_buffers(&cmds)], self.fence).vk("vkQueueSubmit")?;
+        }
+        let timeout = ctx.timeout();
+        let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
+        // SAFETY: the fence was submitted above.
+        match unsafe { device.wait_for_fences(&[self.fence], true, nanos) } {
+            Ok(()) => {}
+            Err(vk::Result::TIMEOUT) => {
+                return Err(VkError::Timeout { what: self.name.clone(), seconds: timeout.as_secs_f64() });
+            }
+            Err(r) => return Err(VkError::call("vkWaitForFences", r)),
+        }
+        let count = 2 * self.labels.len();
+        let mut ticks = vec![0_u64; count];
+        if count > 0 {
+            // SAFETY: every query in 0..count was written by the finished command buffer.
+            unsafe {
+                device.get_query_pool_results(self.query_pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+            }
+            .vk("vkGetQueryPoolResults")?;
+        }
+        let period = f64::from(ctx.info().timestamp_period_ns);
+        let origin = ticks.first().copied().unwrap_or(0);
+        Ok(self
+            .labels
+            .iter()
+            .enumerate()
+            .map(|(i, label)| DispatchTime {
+                label: label.clone(),
+                start_ns: ticks[2 * i].wrapping_sub(origin) as f64 * period,
+                duration_ns: ticks[2 * i + 1].wrapping_sub(ticks[2 * i]) as f64 * period,
+            })
+            .collect())
+    }
+}
+
+impl Drop for Batch<'_> {
+    fn drop(&mut self) {
+        let device = self.ctx.device();
+        // SAFETY: after submit the fence was waited for; on a timeout or error we wait for the
+        // device to go idle before freeing what the GPU may still use.
+        unsafe {
+            if device.get_fence_status(self.fence) != Ok(true) {
+                let _ = device.device_wait_idle();
+            }
+            device.free_command_buffers(self.ctx.command_pool(), &[self.cmd]);
+            device.destroy_fence(self.fence, None);
+            device.destroy_query_pool(self.query_pool, None);
+            device.destroy_descriptor_pool(self.descriptor_pool, None);
+        }
+    }
+}

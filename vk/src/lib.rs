@@ -1,0 +1,21 @@
+//! imsynth-vk: a thin, explicit `ash` layer (context, memory, pipelines, timing) and the GPU
+//! compute kernels of imsynth. Every kernel has a CPU twin in `imsynth-kernel`.
+//!
+//! Environment: `IMSYNTH_DEVICE` (index or name substring), `IMSYNTH_VALIDATION`
+//! (`0`, `1`, `sync`, `gpu`), `IMSYNTH_TIMEOUT_S` (fence wait limit, default 60 s).
+
+pub mod batch;
+pub mod buffer;
+pub mod context;
+pub mod debug;
+pub mod error;
+pub mod shaders;
+pub mod zbuffer;
+
+pub use batch::{Batch, DispatchTime};
+pub use buffer::{Buffer, MemoryLocation};
+pub use context::{list_devices, Context, ContextOptions, DeviceInfo, Validation};
+pub use error::{Result, VkError};
+pub use pipeline::ComputePipeline;
+
+pub mod pipeline;
