@@ -7,6 +7,7 @@ fn main() {
     let manifest = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let out_dir = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     if let Err(message) = imsynth_shaderbuild::compile_tree(&manifest.join("../shaders"), &out_dir) {
-        panic!("shader compilation failed:\n{message}");
+        eprintln!("shader compilation failed:\n{message}");
+        std::process::exit(1);
     }
 }

@@ -1,3 +1,17 @@
 //! imsynth-kernel: the pure math of the imsynth image-synthesis pipeline.
+//!
+//! No Vulkan, no files, no threads. Conventions (see `DESIGN.md` §2): column vectors and
+//! matrices acting on the left (`M * v`); the course writes row vectors (`P' = P * T`), so every
+//! matrix here is the transpose of the course's. `T2 * T1` applies `T1` first. World space is
+//! right-handed with y up; the camera looks down -z; clip space is Vulkan's (x right, y down,
+//! depth in [0, 1]).
 
+pub mod clip;
+pub mod frame;
+pub mod image;
+pub mod mesh;
+pub mod projection;
 pub mod raster;
+pub mod scene;
+pub mod shade;
+pub mod transform;

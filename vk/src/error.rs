@@ -72,6 +72,9 @@ pub enum VkError {
         /// What is wrong with it.
         reason: String,
     },
+    /// The scene is invalid.
+    #[error(transparent)]
+    Scene(#[from] imsynth_kernel::scene::SceneError),
     /// Host-side data did not fit the buffer it was meant for.
     #[error("buffer '{name}': {reason}")]
     BufferUse {

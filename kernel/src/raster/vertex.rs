@@ -1,8 +1,7 @@
 //! Vertex stage (DESIGN §3.1), the CPU twin of `shaders/zbuffer/vertex.comp`: object-space
 //! positions to clip space with the same f32 operations in the same order as the shader.
 
-/// A column-major 4x4 `f32` matrix as the shader sees it (`mat4`, columns `m[0]..m[3]`).
-pub type Mat4Columns = [[f32; 4]; 4];
+pub use super::layout::Mat4Columns;
 
 /// `M * p` summed column by column, left to right, without fused multiply-add:
 /// `((c0 * x + c1 * y) + c2 * z) + c3 * w` (mirrors `mat_mul` in `shaders/common/transform.glsl`).

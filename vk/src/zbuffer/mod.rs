@@ -1,4 +1,186 @@
-//! The compute z-buffer's GPU stages (DESIGN §3). Each mirrors a module of
-//! `imsynth_kernel::raster`.
+//! The compute z-buffer on the GPU (DESIGN §3): vertex, clip, setup, raster (small triangles
+//! and 16x16 tiles) and resolve, each its own labelled, timed dispatch. Every stage mirrors a
+//! module of `imsynth_kernel::raster`, and the visibility buffer is bit-identical to the CPU
+//! reference's.
 
 pub mod vertex;
+
+use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result};
+use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::raster::layout::{FrameParams, GpuLight};
+use imsynth_kernel::raster::prepare::{prepare, Prepared};
+use imsynth_kernel::scene::Scene;
+use vertex::VertexStage;
+
+/// Workgroup size of the per-triangle stages.
+const TRIANGLE_GROUP: u32 = 64;
+/// Tile side of the large-triangle pass.
+const TILE: u32 = 16;
+/// Workgroup side of the resolve pass.
+const RESOLVE_GROUP: u32 = 8;
+
+/// A finished GPU render: the image and the GPU time of every dispatch.
+#[derive(Clone, Debug)]
+pub struct Rendered {
+    /// The image.
+    pub framebuffer: Framebuffer,
+    /// Per-dispatch GPU times, in submission order (the last attempt's, if the sub-triangle
+    /// buffer had to grow).
+    pub timings: Vec<DispatchTime>,
+    /// Sub-triangles after clipping.
+    pub sub_triangles: u32,
+    /// Triangles sent to the tile pass.
+    pub large_triangles: u32,
+    /// The visibility buffer, when asked for with [`ZBuffer::keep_visibility`].
+    pub visibility: Option<Vec<u64>>,
+    /// Clip-space vertices, when asked for with [`ZBuffer::keep_visibility`].
+    pub clip: Option<Vec<[f32; 4]>>,
+}
+
+/// The compute z-buffer renderer: all its pipelines, built once and reused across renders.
+pub struct ZBuffer<'c> {
+    ctx: &'c Context,
+    vertex: VertexStage<'c>,
+    clip: ComputePipeline<'c>,
+    setup: ComputePipeline<'c>,
+    raster_small: ComputePipeline<'c>,
+    raster_tiles: ComputePipeline<'c>,
+    resolve: ComputePipeline<'c>,
+    keep: bool,
+}
+
+/// Input buffers of one render.
+struct Inputs<'c> {
+    frame: Buffer<'c>,
+    positions: Buffer<'c>,
+    normals: Buffer<'c>,
+    uvs: Buffer<'c>,
+    indices: Buffer<'c>,
+    tris: Buffer<'c>,
+    materials: Buffer<'c>,
+    lights: Buffer<'c>,
+    texels: Buffer<'c>,
+}
+
+impl<'c> Inputs<'c> {
+    fn upload(ctx: &'c Context, p: &Prepared, frame: &FrameParams) -> Result<Self> {
+        let lights: &[GpuLight] = if p.lights.is_empty() { &[GpuLight { kind: 0, ..bytemuck::Zeroable::zeroed() }] } else { &p.lights };
+        Ok(Self {
+            frame: Buffer::from_slice(ctx, "zbuffer.frame", std::slice::from_ref(frame))?,
+            positions: Buffer::from_slice(ctx, "zbuffer.positions", &p.positions)?,
+            normals: Buffer::from_slice(ctx, "zbuffer.normals", &p.normals)?,
+            uvs: Buffer::from_slice(ctx, "zbuffer.uvs", &p.uvs)?,
+            indices: Buffer::from_slice(ctx, "zbuffer.indices", &p.indices)?,
+            tris: Buffer::from_slice(ctx, "zbuffer.tris", &p.tris)?,
+            materials: Buffer::from_slice(ctx, "zbuffer.materials", &p.materials)?,
+            lights: Buffer::from_slice(ctx, "zbuffer.lights", lights)?,
+            texels: Buffer::from_slice(ctx, "zbuffer.texels", &p.texels)?,
+        })
+    }
+}
+
+impl<'c> ZBuffer<'c> {
+    /// Builds every pipeline.
+    ///
+    /// # Errors
+    /// A failed Vulkan call.
+    pub fn new(ctx: &'c Context) -> Result<Self> {
+        use crate::shaders as s;
+        Ok(Self {
+            ctx,
+            vertex: VertexStage::new(ctx)?,
+            clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 5, 0)?,
+            setup: ComputePipeline::new(ctx, "zbuffer.setup", s::ZBUFFER_SETUP, 5, 0)?,
+            raster_small: ComputePipeline::new(ctx, "zbuffer.raster_small", s::ZBUFFER_RASTER_SMALL, 4, 0)?,
+            raster_tiles: ComputePipeline::new(ctx, "zbuffer.raster_tiles", s::ZBUFFER_RASTER_TILES, 5, 0)?,
+            resolve: ComputePipeline::new(ctx, "zbuffer.resolve", s::ZBUFFER_RESOLVE, 14, 0)?,
+            keep: false,
+        })
+    }
+
+    /// Also return the visibility buffer and clip-space vertices (host-visible intermediates;
+    /// slower on discrete GPUs, for tests and debugging).
+    #[must_use]
+    pub fn keep_visibility(mut self, keep: bool) -> Self {
+        self.keep = keep;
+        self
+    }
+
+    /// Renders `scene`.
+    ///
+    /// # Errors
+    /// An invalid scene, a device limit, a timeout or a failed Vulkan call.
+    pub fn render(&self, scene: &Scene) -> Result<Rendered> {
+        let prepared = prepare(scene)?;
+        let mut frame = prepared.frame;
+        loop {
+            let rendered = self.render_prepared(&prepared, &frame)?;
+            if rendered.sub_triangles <= frame.sub_capacity {
+                return Ok(rendered);
+            }
+            // Clipping produced more sub-triangles than the buffer held: the counter says how
+            // many, so one more pass with that capacity is exact.
+            frame.sub_capacity = rendered.sub_triangles;
+        }
+    }
+
+    fn render_prepared(&self, p: &Prepared, frame: &FrameParams) -> Result<Rendered> {
+        let ctx = self.ctx;
+        let pixels = u64::from(frame.width) * u64::from(frame.height);
+        let verts = u64::from(frame.vertex_count);
+        let cap = u64::from(frame.sub_capacity);
+        let inputs = Inputs::upload(ctx, p, frame)?;
+        let scratch = if self.keep { MemoryLocation::GpuToCpu } else { MemoryLocation::GpuOnly };
+        let clip = Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?;
+        let subs = Buffer::new(ctx, "zbuffer.subs", cap * 64, MemoryLocation::GpuOnly)?;
+        let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
+        let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
+        let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
+        let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
+        let color = Buffer::new(ctx, "zbuffer.out_color", pixels * 16, MemoryLocation::GpuToCpu)?;
+        let normal_depth = Buffer::new(ctx, "zbuffer.out_normal_depth", pixels * 16, MemoryLocation::GpuToCpu)?;
+        let ids = Buffer::new(ctx, "zbuffer.out_ids", pixels * 8, MemoryLocation::GpuToCpu)?;
+
+        let mut batch = Batch::new(ctx, "zbuffer")?;
+        batch.fill(&counters, 0);
+        batch.fill(&vis, u32::MAX);
+        self.vertex.record(&mut batch, &frame.view_proj, &inputs.positions, &clip, frame.vertex_count)?;
+        let tri_groups = frame.triangle_count.div_ceil(TRIANGLE_GROUP);
+        batch.dispatch(&self.clip, &[&inputs.frame, &clip, &inputs.indices, &subs, &counters], &[], [tri_groups, 1, 1], "zbuffer.clip")?;
+        let sub_groups = frame.sub_capacity.div_ceil(TRIANGLE_GROUP);
+        batch.dispatch(&self.setup, &[&inputs.frame, &subs, &counters, &setup, &large], &[], [sub_groups, 1, 1], "zbuffer.setup")?;
+        batch.dispatch(&self.raster_small, &[&inputs.frame, &counters, &setup, &vis], &[], [sub_groups, 1, 1], "zbuffer.raster_small")?;
+        let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
+        batch.dispatch(&self.raster_tiles, &[&inputs.frame, &counters, &setup, &large, &vis], &[], tiles, "zbuffer.raster_tiles")?;
+        let groups = [frame.width.div_ceil(RESOLVE_GROUP), frame.height.div_ceil(RESOLVE_GROUP), 1];
+        let i = &inputs;
+        batch.dispatch(
+            &self.resolve,
+            &[&i.frame, &vis, &clip, &i.positions, &i.normals, &i.uvs, &i.indices, &i.tris, &i.materials, &i.lights, &i.texels, &color, &normal_depth, &ids],
+            &[],
+            groups,
+            "zbuffer.resolve",
+        )?;
+        let timings = batch.submit()?;
+
+        let [sub_triangles, large_triangles] = {
+            let c: Vec<u32> = counters.read(2)?;
+            [c[0], c[1]]
+        };
+        let n = pixels as usize;
+        let colors: Vec<[f32; 4]> = color.read(n)?;
+        let nd: Vec<[f32; 4]> = normal_depth.read(n)?;
+        let id_pairs: Vec<[u32; 2]> = ids.read(n)?;
+        let framebuffer = Framebuffer {
+            width: frame.width,
+            height: frame.height,
+            color: colors,
+            depth: nd.iter().map(|v| v[3]).collect(),
+            normal: nd.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+            id: id_pairs.iter().map(|v| v[0]).collect(),
+            prim: id_pairs.iter().map(|v| v[1]).collect(),
+        };
+        let (visibility, clip_out) = if self.keep { (Some(vis.read(n)?), Some(clip.read(verts as usize)?)) } else { (None, None) };
+        Ok(Rendered { framebuffer, timings, sub_triangles, large_triangles, visibility, clip: clip_out })
+    }
+}

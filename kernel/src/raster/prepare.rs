@@ -1,0 +1,188 @@
+//! Flattening a [`Scene`] into the arrays both z-buffer paths read: world-space vertices
+//! (object transforms applied in f64, rounded once to f32), per-triangle data, materials,
+//! lights, texels and the frame constants. CPU-only; the GPU path uploads the result.
+
+use super::layout::{light_kind, FrameParams, GpuLight, GpuMaterial, Mat4Columns, TriInfo};
+use crate::scene::{Scene, SceneError};
+use crate::shade::{Light, ShadingMode};
+use glam::{DMat4, DVec4, Vec3};
+
+/// Guard-band pixel extent: fixed-point coordinates stay within +-2^15 pixels, so 24.8
+/// fixed point fits i32 and edge functions fit i64 with room to spare.
+pub const GUARD_PIXELS: f64 = 32768.0;
+
+/// Triangles whose pixel bounding box is narrower and lower than this are rasterized by one
+/// invocation each; larger ones go to the 16x16 tile pass.
+pub const SMALL_TRIANGLE_EXTENT: i32 = 16;
+
+/// The flattened scene.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Prepared {
+    /// Frame constants.
+    pub frame: FrameParams,
+    /// World positions, xyz packed.
+    pub positions: Vec<f32>,
+    /// World unit normals, xyz packed.
+    pub normals: Vec<f32>,
+    /// Texture coordinates, uv packed.
+    pub uvs: Vec<f32>,
+    /// Vertex indices, three per triangle.
+    pub indices: Vec<u32>,
+    /// Per-triangle data.
+    pub tris: Vec<TriInfo>,
+    /// Materials.
+    pub materials: Vec<GpuMaterial>,
+    /// Lights.
+    pub lights: Vec<GpuLight>,
+    /// All textures' texels, concatenated (at least one texel so the buffer is never empty).
+    pub texels: Vec<[f32; 4]>,
+}
+
+/// Column-major f32 copy of a matrix (rounded once).
+#[must_use]
+pub fn columns(m: &DMat4) -> Mat4Columns {
+    m.to_cols_array_2d().map(|c| c.map(|v| v as f32))
+}
+
+fn vec4(v: Vec3, w: f32) -> [f32; 4] {
+    [v.x, v.y, v.z, w]
+}
+
+fn shading_code(mode: ShadingMode) -> u32 {
+    match mode {
+        ShadingMode::Flat => 0,
+        ShadingMode::Gouraud => 1,
+        ShadingMode::Phong => 2,
+    }
+}
+
+/// Guard-band factor G for an image: the clip stage keeps |x|, |y| <= G w, so pixel
+/// coordinates stay within [`GUARD_PIXELS`].
+#[must_use]
+pub fn guard_factor(width: u32, height: u32) -> f32 {
+    let side = f64::from(width.max(height));
+    ((2.0 * GUARD_PIXELS / side) - 1.0).max(1.0) as f32
+}
+
+fn light(l: &Light) -> GpuLight {
+    let unit = |d: Vec3| d.normalize_or_zero();
+    match *l {
+        Light::Directional { direction, color } => GpuLight {
+            direction: vec4(unit(direction), 0.0),
+            color: vec4(color, 0.0),
+            kind: light_kind::DIRECTIONAL,
+            ..GpuLight::default()
+        },
+        Light::Point { position, color, attenuation } => GpuLight {
+            position: vec4(position, 1.0),
+            color: vec4(color, 0.0),
+            attenuation_cutoff: [attenuation[0], attenuation[1], attenuation[2], -1.0],
+            kind: light_kind::POINT,
+            ..GpuLight::default()
+        },
+        Light::Spot { position, direction, color, attenuation, cutoff, exponent } => GpuLight {
+            position: vec4(position, 1.0),
+            direction: vec4(unit(direction), 0.0),
+            color: vec4(color, 0.0),
+            attenuation_cutoff: [attenuation[0], attenuation[1], attenuation[2], cutoff.cos()],
+            exponent,
+            kind: light_kind::SPOT,
+            pad: [0; 2],
+        },
+    }
+}
+
+/// Eye position (w = 1) or, for a parallel projection, the unit direction towards the viewer
+/// (w = 0) in world space. The parallel direction is the projector direction of the whole
+/// view-projection (the world direction that keeps clip x and y fixed, pointing to smaller
+/// depth), so oblique projections get their true, non-perpendicular projectors.
+#[must_use]
+pub fn eye(camera: &crate::scene::Camera) -> [f32; 4] {
+    let e = if camera.parallel {
+        let inverse = (camera.projection * camera.view).inverse();
+        (-inverse * DVec4::Z).truncate().normalize_or_zero().extend(0.0)
+    } else {
+        camera.view.inverse() * DVec4::W
+    };
+    e.as_vec4().to_array()
+}
+
+/// Flattens a validated scene.
+///
+/// # Errors
+/// The scene does not validate, or it has more vertices or triangles than u32 indices hold.
+pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
+    scene.validate()?;
+    let mut p = Prepared::default();
+    for (object_index, obj) in scene.objects.iter().enumerate() {
+        let base = u32::try_from(p.positions.len() / 3).map_err(|_| SceneError::Value {
+            what: "scene".into(),
+            reason: "more than 2^32 vertices".into(),
+        })?;
+        let normal_matrix = obj.transform.inverse().transpose();
+        let mesh = &obj.mesh;
+        let world: Vec<Vec3> = mesh.positions.iter().map(|q| obj.transform.transform_point3(q.as_dvec3()).as_vec3()).collect();
+        for (q, n) in world.iter().zip(&mesh.normals) {
+            let wn = normal_matrix.transform_vector3(n.as_dvec3()).normalize_or_zero().as_vec3();
+            p.positions.extend_from_slice(&q.to_array());
+            p.normals.extend_from_slice(&wn.to_array());
+        }
+        for uv in &mesh.uvs {
+            p.uvs.extend_from_slice(&uv.to_array());
+        }
+        for (t, &material) in mesh.triangles.iter().zip(&mesh.materials) {
+            let [a, b, c] = t.map(|i| world[i as usize].as_dvec3());
+            let face_normal = (b - a).cross(c - a).normalize_or_zero().as_vec3();
+            p.indices.extend(t.iter().map(|&i| base + i));
+            p.tris.push(TriInfo {
+                face_normal: vec4(face_normal, 0.0),
+                material,
+                object: object_index as u32,
+                shading: shading_code(obj.shading),
+                pad: 0,
+            });
+        }
+    }
+    for m in &scene.materials {
+        let mut g = GpuMaterial {
+            color: vec4(m.color, 1.0),
+            ka: m.ka,
+            kd: m.kd,
+            ks: m.ks,
+            shininess: m.shininess,
+            ..GpuMaterial::default()
+        };
+        if let Some(t) = m.texture.and_then(|t| scene.textures.get(t as usize)) {
+            g.has_texture = 1;
+            g.tex_width = t.width;
+            g.tex_height = t.height;
+            g.tex_offset = p.texels.len() as u32;
+            p.texels.extend_from_slice(&t.texels);
+        }
+        p.materials.push(g);
+    }
+    if p.materials.is_empty() {
+        p.materials.push(GpuMaterial::default());
+    }
+    if p.texels.is_empty() {
+        p.texels.push([0.0; 4]);
+    }
+    p.lights = scene.lights.iter().map(light).collect();
+    let triangle_count = p.tris.len() as u32;
+    p.frame = FrameParams {
+        view_proj: columns(&(scene.camera.projection * scene.camera.view)),
+        view: columns(&scene.camera.view),
+        eye: eye(&scene.camera),
+        ambient: vec4(scene.ambient, 0.0),
+        background: scene.background,
+        width: scene.width,
+        height: scene.height,
+        vertex_count: (p.positions.len() / 3) as u32,
+        triangle_count,
+        light_count: p.lights.len() as u32,
+        cull_backfaces: u32::from(scene.cull_backfaces),
+        sub_capacity: triangle_count + (triangle_count / 4).max(1024),
+        guard: guard_factor(scene.width, scene.height),
+    };
+    Ok(p)
+}

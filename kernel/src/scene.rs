@@ -1,0 +1,139 @@
+//! What a renderer takes (DESIGN §1): a camera, lights, materials, textures and objects, all
+//! validated. Built by `imsynth::scene` from TOML or by code; both renderers (CPU reference
+//! and GPU kernels) read exactly this.
+
+use crate::mesh::Mesh;
+use crate::shade::{Light, Material, ShadingMode, Texture};
+use glam::{DMat4, Vec3};
+
+/// A camera: world-to-view and view-to-clip (Vulkan clip space) transforms.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    /// World to view (camera at the origin looking down -z, y up).
+    pub view: DMat4,
+    /// View to clip (see `kernel::projection`).
+    pub projection: DMat4,
+    /// Whether the projection is parallel (rays and view vectors are parallel).
+    pub parallel: bool,
+}
+
+/// One object: a mesh placed in the world with a shading mode.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// Name from the scene file (for errors and ids).
+    pub name: String,
+    /// The mesh in object space.
+    pub mesh: Mesh,
+    /// Object to world.
+    pub transform: DMat4,
+    /// Shading mode.
+    pub shading: ShadingMode,
+}
+
+/// A complete scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Background colour (linear RGBA).
+    pub background: [f32; 4],
+    /// The camera.
+    pub camera: Camera,
+    /// Ambient intensity Ia.
+    pub ambient: Vec3,
+    /// Light sources.
+    pub lights: Vec<Light>,
+    /// Materials, indexed by the meshes' per-triangle material indices.
+    pub materials: Vec<Material>,
+    /// Textures, indexed by `Material::texture`.
+    pub textures: Vec<Texture>,
+    /// Objects; object `i` has id `i + 1`.
+    pub objects: Vec<Object>,
+    /// Whether back-facing triangles are dropped.
+    pub cull_backfaces: bool,
+}
+
+/// A scene that renderers cannot use, with the offending part named.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum SceneError {
+    /// Image size zero or too large.
+    #[error("image size {width}x{height} is invalid (each side 1..=16384)")]
+    ImageSize {
+        /// Width.
+        width: u32,
+        /// Height.
+        height: u32,
+    },
+    /// A mesh is inconsistent.
+    #[error("object '{object}': {reason}")]
+    Mesh {
+        /// Object name.
+        object: String,
+        /// What is wrong.
+        reason: String,
+    },
+    /// A value is not finite or out of range.
+    #[error("{what}: {reason}")]
+    Value {
+        /// Which value.
+        what: String,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+/// Largest image side accepted by the renderers.
+pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+impl Scene {
+    /// Checks everything the renderers index or divide by: image size, finite matrices and
+    /// vertex data, indices and per-attribute counts, material and texture indices.
+    ///
+    /// # Errors
+    /// The first problem found, naming the object or value.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if self.width == 0 || self.height == 0 || self.width > MAX_IMAGE_SIDE || self.height > MAX_IMAGE_SIDE {
+            return Err(SceneError::ImageSize { width: self.width, height: self.height });
+        }
+        let value = |what: &str, reason: &str| SceneError::Value { what: what.into(), reason: reason.into() };
+        if !self.camera.view.is_finite() || !self.camera.projection.is_finite() {
+            return Err(value("camera", "matrix is not finite"));
+        }
+        for (i, m) in self.materials.iter().enumerate() {
+            if let Some(t) = m.texture {
+                let ok = self.textures.get(t as usize).is_some_and(|t| {
+                    t.width > 0 && t.height > 0 && t.texels.len() == t.width as usize * t.height as usize
+                });
+                if !ok {
+                    return Err(value(&format!("material {i}"), &format!("texture {t} is missing or malformed")));
+                }
+            }
+        }
+        for obj in &self.objects {
+            let mesh_err = |reason: String| SceneError::Mesh { object: obj.name.clone(), reason };
+            let m = &obj.mesh;
+            let n = m.positions.len();
+            if m.normals.len() != n || m.uvs.len() != n {
+                return Err(mesh_err(format!("{n} positions but {} normals and {} uvs", m.normals.len(), m.uvs.len())));
+            }
+            if m.materials.len() != m.triangles.len() {
+                return Err(mesh_err(format!("{} triangles but {} material indices", m.triangles.len(), m.materials.len())));
+            }
+            if !obj.transform.is_finite() {
+                return Err(mesh_err("transform is not finite".into()));
+            }
+            if m.positions.iter().chain(&m.normals).any(|v| !v.is_finite()) || m.uvs.iter().any(|v| !v.is_finite()) {
+                return Err(mesh_err("vertex data is not finite".into()));
+            }
+            if let Some(t) = m.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
+                return Err(mesh_err(format!("triangle {t:?} indexes past {n} vertices")));
+            }
+            if let Some(&mat) = m.materials.iter().find(|&&k| k as usize >= self.materials.len()) {
+                return Err(mesh_err(format!("material {mat} does not exist ({} defined)", self.materials.len())));
+            }
+        }
+        Ok(())
+    }
+}

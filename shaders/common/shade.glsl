@@ -1,0 +1,85 @@
+// Local illumination and texturing. CPU twin: imsynth_kernel::shade (illuminate,
+// sample_bilinear) and imsynth_kernel::raster::resolve (view_vector).
+#ifndef IMSYNTH_SHADE_GLSL
+#define IMSYNTH_SHADE_GLSL
+
+#include "zbuffer.glsl"
+
+struct Lighting {
+    vec3 diffuse;
+    vec3 specular;
+};
+
+vec3 normalize_or_zero(vec3 v) {
+    float len = length(v);
+    return len > 0.0 ? v * (1.0 / len) : vec3(0.0);
+}
+
+vec3 view_vector(vec4 eye, vec3 p) {
+    return eye.w == 0.0 ? eye.xyz : normalize_or_zero(eye.xyz - p);
+}
+
+// The course's model (IX.4-IX.6): I = Ka Ia + sum att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n).
+// Expects the including shader to declare `frame` (FrameParams) and `lights[]` (GpuLight).
+Lighting illuminate(GpuMaterial m, vec3 p, vec3 n, vec3 v) {
+    Lighting out_l;
+    out_l.diffuse = frame.ambient.xyz * m.ka;
+    out_l.specular = vec3(0.0);
+    for (uint k = 0u; k < frame.light_count; ++k) {
+        GpuLight light = lights[k];
+        vec3 l;
+        float att;
+        if (light.kind == LIGHT_DIRECTIONAL) {
+            l = -light.direction.xyz;
+            att = 1.0;
+        } else {
+            vec3 d = light.position.xyz - p;
+            float dist = length(d);
+            if (dist <= 0.0) {
+                continue;
+            }
+            vec4 a = light.attenuation_cutoff;
+            l = d / dist;
+            att = min(1.0 / (a.x + a.y * dist + a.z * dist * dist), 1.0);
+        }
+        if (light.kind == LIGHT_SPOT) {
+            float cos_a = dot(-l, light.direction.xyz);
+            if (cos_a < light.attenuation_cutoff.w) {
+                continue;
+            }
+            att *= pow(max(cos_a, 0.0), light.exponent);
+        }
+        float n_dot_l = dot(n, l);
+        if (n_dot_l <= 0.0 || isinf(att) || isnan(att)) {
+            continue;
+        }
+        vec3 ip = light.color.xyz * att;
+        out_l.diffuse += ip * (m.kd * n_dot_l);
+        vec3 r = n * (2.0 * n_dot_l) - l;
+        float r_dot_v = max(dot(r, v), 0.0);
+        out_l.specular += ip * (m.ks * pow(r_dot_v, m.shininess));
+    }
+    return out_l;
+}
+
+// Bilinear lookup with repeat; texel (i, j) is centred at ((i + 0.5) / w, (j + 0.5) / h).
+// Expects `texels[]` (vec4) declared by the including shader.
+vec3 sample_bilinear(uint offset, uint width, uint height, float u, float v) {
+    float x = u * float(width) - 0.5;
+    float y = v * float(height) - 0.5;
+    float x0 = floor(x);
+    float y0 = floor(y);
+    float fx = x - x0;
+    float fy = y - y0;
+    int w = int(width);
+    int h = int(height);
+    uint i0 = uint(((int(x0) % w) + w) % w);
+    uint i1 = uint(((int(x0 + 1.0) % w) + w) % w);
+    uint j0 = uint(((int(y0) % h) + h) % h);
+    uint j1 = uint(((int(y0 + 1.0) % h) + h) % h);
+    vec3 top = texels[offset + j0 * width + i0].xyz * (1.0 - fx) + texels[offset + j0 * width + i1].xyz * fx;
+    vec3 bottom = texels[offset + j1 * width + i0].xyz * (1.0 - fx) + texels[offset + j1 * width + i1].xyz * fx;
+    return top * (1.0 - fy) + bottom * fy;
+}
+
+#endif
