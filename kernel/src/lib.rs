@@ -6,7 +6,10 @@
 //! right-handed with y up; the camera looks down -z; clip space is Vulkan's (x right, y down,
 //! depth in [0, 1]).
 
+pub mod bvh;
 pub mod clip;
+pub mod curve;
+pub mod deform;
 pub mod frame;
 pub mod image;
 pub mod mesh;
@@ -14,4 +17,7 @@ pub mod projection;
 pub mod raster;
 pub mod scene;
 pub mod shade;
+pub mod surface;
+pub mod terrain;
+pub mod trace;
 pub mod transform;

@@ -45,7 +45,8 @@ pub const MAX_PRIMITIVE_VERTICES: u128 = 1 << 24;
 pub struct Mesh {
     /// Vertex positions.
     pub positions: Vec<Vec3>,
-    /// Vertex normals, one per position (unit length).
+    /// Vertex normals, one per position (unit length; zero where a vertex has no defined
+    /// normal, e.g. one used by no triangle).
     pub normals: Vec<Vec3>,
     /// Texture coordinates, one per position.
     pub uvs: Vec<Vec2>,
@@ -162,7 +163,9 @@ impl Mesh {
                 }
             }
         }
-        sums.into_iter().map(|s| s.normalize_or_zero().as_vec3()).collect()
+        sums.into_iter()
+            .map(|s| s.normalize_or_zero().as_vec3())
+            .collect()
     }
 
     /// Replaces `normals` by [`Mesh::vertex_normals`] (course IX.7.1.3: normalised average of
@@ -184,12 +187,22 @@ impl Mesh {
             if found == expected {
                 Ok(())
             } else {
-                Err(MeshError::AttributeCount { attribute, found, expected, per })
+                Err(MeshError::AttributeCount {
+                    attribute,
+                    found,
+                    expected,
+                    per,
+                })
             }
         };
         count("normals", self.normals.len(), n, "position")?;
         count("uvs", self.uvs.len(), n, "position")?;
-        count("materials", self.materials.len(), self.triangles.len(), "triangle")?;
+        count(
+            "materials",
+            self.materials.len(),
+            self.triangles.len(),
+            "triangle",
+        )?;
         let non_finite = |attribute, index| Err(MeshError::NonFinite { attribute, index });
         if let Some(index) = self.positions.iter().position(|p| !p.is_finite()) {
             return non_finite("position", index);
@@ -202,7 +215,11 @@ impl Mesh {
         }
         for (triangle, t) in self.triangles.iter().enumerate() {
             if let Some(&vertex) = t.iter().find(|&&i| i as usize >= n) {
-                return Err(MeshError::IndexOutOfRange { triangle, vertex, count: n });
+                return Err(MeshError::IndexOutOfRange {
+                    triangle,
+                    vertex,
+                    count: n,
+                });
             }
         }
         Ok(())
@@ -218,14 +235,22 @@ impl Mesh {
         let total = self.positions.len() as u128 + other.positions.len() as u128;
         let limit = u128::from(u32::MAX) + 1;
         if total > limit {
-            return Err(MeshError::TooManyVertices { count: total, limit });
+            return Err(MeshError::TooManyVertices {
+                count: total,
+                limit,
+            });
         }
         // Cannot truncate: the offset is below the total, which fits in u32 + 1.
         let offset = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
         self.normals.extend_from_slice(&other.normals);
         self.uvs.extend_from_slice(&other.uvs);
-        self.triangles.extend(other.triangles.iter().map(|t| t.map(|i| i.wrapping_add(offset))));
+        self.triangles.extend(
+            other
+                .triangles
+                .iter()
+                .map(|t| t.map(|i| i.wrapping_add(offset))),
+        );
         self.materials.extend_from_slice(&other.materials);
         Ok(())
     }
@@ -246,7 +271,11 @@ impl Mesh {
         let mirror = linear.determinant() < 0.0;
         let normal_map = if mirror { -cofactor } else { cofactor };
         Mesh {
-            positions: self.positions.iter().map(|p| m.transform_point3(p.as_dvec3()).as_vec3()).collect(),
+            positions: self
+                .positions
+                .iter()
+                .map(|p| m.transform_point3(p.as_dvec3()).as_vec3())
+                .collect(),
             normals: self
                 .normals
                 .iter()
@@ -322,8 +351,13 @@ const CUBE_FACES: [[u32; 4]; 6] = [
 /// ("number of points (vertices) = 8, number of faces = 6"): see [`CubeTopology`].
 #[must_use]
 pub fn cube_topology() -> CubeTopology {
-    let corner = |k: u32| DVec3::new(bit(k, 0).into(), bit(k, 1).into(), bit(k, 2).into()) - DVec3::splat(0.5);
-    CubeTopology { vertices: std::array::from_fn(|k| corner(k as u32)), faces: CUBE_FACES }
+    let corner = |k: u32| {
+        DVec3::new(bit(k, 0).into(), bit(k, 1).into(), bit(k, 2).into()) - DVec3::splat(0.5)
+    };
+    CubeTopology {
+        vertices: std::array::from_fn(|k| corner(k as u32)),
+        faces: CUBE_FACES,
+    }
 }
 
 /// Bit `axis` (0 = x, 1 = y, 2 = z) of corner index `k`.
@@ -349,7 +383,13 @@ pub fn unit_cube() -> Mesh {
 /// # Errors
 /// [`MeshError`] for a non-finite centre, a width that is not finite and positive, fewer than
 /// 2 points on an axis, or more than [`MAX_PRIMITIVE_VERTICES`] vertices.
-pub fn subdivided_cube(center: DVec3, width: f64, npx: u32, npy: u32, npz: u32) -> Result<Mesh, MeshError> {
+pub fn subdivided_cube(
+    center: DVec3,
+    width: f64,
+    npx: u32,
+    npy: u32,
+    npz: u32,
+) -> Result<Mesh, MeshError> {
     check_center("cube center", center)?;
     check_positive("cube width", width)?;
     check_points("cube NPX", npx, 2)?;
@@ -370,12 +410,21 @@ fn cube_grid(center: DVec3, width: f64, points: [u32; 3]) -> Mesh {
     };
     let mut b = Builder::default();
     for [c0, c1, _, c3] in CUBE_FACES {
-        let (au, av) = ((c0 ^ c1).trailing_zeros() as usize, (c0 ^ c3).trailing_zeros() as usize);
+        let (au, av) = (
+            (c0 ^ c1).trailing_zeros() as usize,
+            (c0 ^ c3).trailing_zeros() as usize,
+        );
         let aw = 3 - au - av;
         let (nu, nv) = (points[au], points[av]);
         let normal = DVec3::AXES[aw] * (2.0 * f64::from(bit(c0, aw)) - 1.0);
         // The lattice index along `axis` of the point `t` steps from corner c0 towards c1/c3.
-        let index = |axis: usize, t: u32| if bit(c0, axis) == 0 { t } else { points[axis] - 1 - t };
+        let index = |axis: usize, t: u32| {
+            if bit(c0, axis) == 0 {
+                t
+            } else {
+                points[axis] - 1 - t
+            }
+        };
         let mut lower = None;
         for j in 0..nv {
             let row = b.row(nu, |i| {
@@ -383,8 +432,15 @@ fn cube_grid(center: DVec3, width: f64, points: [u32; 3]) -> Mesh {
                 p[au] = lattice(au, index(au, i));
                 p[av] = lattice(av, index(av, j));
                 p[aw] = lattice(aw, index(aw, 0));
-                let uv = DVec2::new(f64::from(i) / f64::from(nu - 1), f64::from(j) / f64::from(nv - 1));
-                Vertex { position: p, normal, uv }
+                let uv = DVec2::new(
+                    f64::from(i) / f64::from(nu - 1),
+                    f64::from(j) / f64::from(nv - 1),
+                );
+                Vertex {
+                    position: p,
+                    normal,
+                    uv,
+                }
             });
             if let Some(lower) = lower {
                 b.strip(Row::Ring(lower), Row::Ring(row), nu - 1);
@@ -418,7 +474,11 @@ pub fn sphere(center: DVec3, radius: f64, npv: u32, nph: u32) -> Result<Mesh, Me
     let mut b = Builder::default();
     let pole = |b: &mut Builder, y: f64, v: f64| {
         let normal = DVec3::new(0.0, y, 0.0);
-        b.row(nph, |j| Vertex { position: center + radius * normal, normal, uv: DVec2::new(wedge_u(j, nph), v) })
+        b.row(nph, |j| Vertex {
+            position: center + radius * normal,
+            normal,
+            uv: DVec2::new(wedge_u(j, nph), v),
+        })
     };
     let mut lower = Row::Pole(pole(&mut b, -1.0, 0.0));
     for i in 1..npv - 1 {
@@ -426,7 +486,11 @@ pub fn sphere(center: DVec3, radius: f64, npv: u32, nph: u32) -> Result<Mesh, Me
         let ring = b.row(nph + 1, |j| {
             let d = around(j, nph);
             let normal = DVec3::new(phi.cos() * d.x, phi.sin(), phi.cos() * d.z);
-            Vertex { position: center + radius * normal, normal, uv: DVec2::new(ring_u(j, nph), f64::from(i) / bands) }
+            Vertex {
+                position: center + radius * normal,
+                normal,
+                uv: DVec2::new(ring_u(j, nph), f64::from(i) / bands),
+            }
         });
         b.strip(lower, Row::Ring(ring), nph);
         lower = Row::Ring(ring);
@@ -446,7 +510,13 @@ pub fn sphere(center: DVec3, radius: f64, npv: u32, nph: u32) -> Result<Mesh, Me
 /// # Errors
 /// [`MeshError`] for a non-finite centre, a radius or height that is not finite and
 /// positive, too few points, or more than [`MAX_PRIMITIVE_VERTICES`] vertices.
-pub fn cylinder(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> Result<Mesh, MeshError> {
+pub fn cylinder(
+    center: DVec3,
+    radius: f64,
+    height: f64,
+    npv: u32,
+    nph: u32,
+) -> Result<Mesh, MeshError> {
     check_center("cylinder center", center)?;
     check_positive("cylinder radius", radius)?;
     check_positive("cylinder height", height)?;
@@ -457,7 +527,9 @@ pub fn cylinder(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> 
     let level = |i: u32| -height / 2.0 + height * (f64::from(i) / f64::from(npv - 1));
     let rim = |j: u32, i: u32| center + DVec3::new(0.0, level(i), 0.0) + radius * around(j, nph);
     let mut b = Builder::default();
-    b.cap(center + DVec3::new(0.0, level(0), 0.0), nph, -1.0, |j| rim(j, 0));
+    b.cap(center + DVec3::new(0.0, level(0), 0.0), nph, -1.0, |j| {
+        rim(j, 0)
+    });
     let mut lower = None;
     for i in 0..npv {
         let ring = b.row(nph + 1, |j| Vertex {
@@ -470,7 +542,12 @@ pub fn cylinder(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> 
         }
         lower = Some(ring);
     }
-    b.cap(center + DVec3::new(0.0, level(npv - 1), 0.0), nph, 1.0, |j| rim(j, npv - 1));
+    b.cap(
+        center + DVec3::new(0.0, level(npv - 1), 0.0),
+        nph,
+        1.0,
+        |j| rim(j, npv - 1),
+    );
     Ok(b.mesh)
 }
 
@@ -485,7 +562,13 @@ pub fn cylinder(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> 
 /// # Errors
 /// [`MeshError`] for a non-finite centre, a radius or height that is not finite and
 /// positive, too few points, or more than [`MAX_PRIMITIVE_VERTICES`] vertices.
-pub fn cone(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> Result<Mesh, MeshError> {
+pub fn cone(
+    center: DVec3,
+    radius: f64,
+    height: f64,
+    npv: u32,
+    nph: u32,
+) -> Result<Mesh, MeshError> {
     check_center("cone center", center)?;
     check_positive("cone radius", radius)?;
     check_positive("cone height", height)?;
@@ -494,15 +577,23 @@ pub fn cone(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> Resu
     check_fits_f32("cone size", center, radius.max(height))?;
     check_budget(u128::from(npv) * (u128::from(nph) + 1) + 2 * u128::from(nph))?;
     let t = |i: u32| f64::from(i) / f64::from(npv - 1);
-    let point = |i: u32, d: DVec3| center + DVec3::new(0.0, height * (t(i) - 0.5), 0.0) + radius * (1.0 - t(i)) * d;
+    let point = |i: u32, d: DVec3| {
+        center + DVec3::new(0.0, height * (t(i) - 0.5), 0.0) + radius * (1.0 - t(i)) * d
+    };
     let normal = |d: DVec3| DVec3::new(height * d.x, radius, height * d.z).normalize();
     let mut b = Builder::default();
-    b.cap(point(0, DVec3::ZERO), nph, -1.0, |j| point(0, around(j, nph)));
+    b.cap(point(0, DVec3::ZERO), nph, -1.0, |j| {
+        point(0, around(j, nph))
+    });
     let mut lower = None;
     for i in 0..npv - 1 {
         let ring = b.row(nph + 1, |j| {
             let d = around(j, nph);
-            Vertex { position: point(i, d), normal: normal(d), uv: DVec2::new(ring_u(j, nph), t(i)) }
+            Vertex {
+                position: point(i, d),
+                normal: normal(d),
+                uv: DVec2::new(ring_u(j, nph), t(i)),
+            }
         });
         if let Some(lower) = lower {
             b.strip(Row::Ring(lower), Row::Ring(ring), nph);
@@ -511,7 +602,11 @@ pub fn cone(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> Resu
     }
     let apex = b.row(nph, |j| {
         let d = around_at(f64::from(j) + 0.5, nph);
-        Vertex { position: point(npv - 1, d), normal: normal(d), uv: DVec2::new(wedge_u(j, nph), 1.0) }
+        Vertex {
+            position: point(npv - 1, d),
+            normal: normal(d),
+            uv: DVec2::new(wedge_u(j, nph), 1.0),
+        }
     });
     if let Some(lower) = lower {
         b.strip(Row::Ring(lower), Row::Pole(apex), nph);
@@ -532,7 +627,13 @@ pub fn cone(center: DVec3, radius: f64, height: f64, npv: u32, nph: u32) -> Resu
 /// # Errors
 /// [`MeshError`] for a non-finite centre, radii not finite with `0 < inner < outer`, too few
 /// points, or more than [`MAX_PRIMITIVE_VERTICES`] vertices.
-pub fn torus(center: DVec3, inner_radius: f64, outer_radius: f64, n_major: u32, n_minor: u32) -> Result<Mesh, MeshError> {
+pub fn torus(
+    center: DVec3,
+    inner_radius: f64,
+    outer_radius: f64,
+    n_major: u32,
+    n_minor: u32,
+) -> Result<Mesh, MeshError> {
     check_center("torus center", center)?;
     check_positive("torus inner radius", inner_radius)?;
     check_positive("torus outer radius", outer_radius)?;
@@ -545,7 +646,10 @@ pub fn torus(center: DVec3, inner_radius: f64, outer_radius: f64, n_major: u32, 
     }
     check_points("torus n_major (NPH)", n_major, 3)?;
     check_points("torus n_minor (NPV)", n_minor, 3)?;
-    let (big, small) = ((inner_radius + outer_radius) / 2.0, (outer_radius - inner_radius) / 2.0);
+    let (big, small) = (
+        (inner_radius + outer_radius) / 2.0,
+        (outer_radius - inner_radius) / 2.0,
+    );
     check_fits_f32("torus outer radius", center, outer_radius)?;
     check_budget((u128::from(n_major) + 1) * (u128::from(n_minor) + 1))?;
     let mut b = Builder::default();
@@ -593,7 +697,11 @@ fn wedge_u(j: u32, n: u32) -> f64 {
 
 fn check_center(what: &'static str, c: DVec3) -> Result<(), MeshError> {
     match c.to_array().into_iter().find(|x| !x.is_finite()) {
-        Some(value) => Err(MeshError::InvalidParameter { what, requirement: "finite", value }),
+        Some(value) => Err(MeshError::InvalidParameter {
+            what,
+            requirement: "finite",
+            value,
+        }),
         None => Ok(()),
     }
 }
@@ -602,7 +710,11 @@ fn check_positive(what: &'static str, value: f64) -> Result<(), MeshError> {
     if value.is_finite() && value > 0.0 {
         Ok(())
     } else {
-        Err(MeshError::InvalidParameter { what, requirement: "finite and positive", value })
+        Err(MeshError::InvalidParameter {
+            what,
+            requirement: "finite and positive",
+            value,
+        })
     }
 }
 
@@ -610,7 +722,11 @@ fn check_points(what: &'static str, value: u32, minimum: u32) -> Result<(), Mesh
     if value >= minimum {
         Ok(())
     } else {
-        Err(MeshError::TooFewDivisions { what, minimum, value })
+        Err(MeshError::TooFewDivisions {
+            what,
+            minimum,
+            value,
+        })
     }
 }
 
@@ -619,7 +735,11 @@ fn check_fits_f32(what: &'static str, c: DVec3, extent: f64) -> Result<(), MeshE
     if c.abs().max_element() + extent < f64::from(f32::MAX) {
         Ok(())
     } else {
-        Err(MeshError::InvalidParameter { what, requirement: "small enough for f32 coordinates", value: extent })
+        Err(MeshError::InvalidParameter {
+            what,
+            requirement: "small enough for f32 coordinates",
+            value: extent,
+        })
     }
 }
 
@@ -627,7 +747,10 @@ fn check_budget(count: u128) -> Result<(), MeshError> {
     if count <= MAX_PRIMITIVE_VERTICES {
         Ok(())
     } else {
-        Err(MeshError::TooManyVertices { count, limit: MAX_PRIMITIVE_VERTICES })
+        Err(MeshError::TooManyVertices {
+            count,
+            limit: MAX_PRIMITIVE_VERTICES,
+        })
     }
 }
 
@@ -694,8 +817,16 @@ impl Builder {
     /// the rim.
     fn cap(&mut self, centre: DVec3, n: u32, side: f64, rim: impl Fn(u32) -> DVec3) {
         let normal = DVec3::new(0.0, side, 0.0);
-        let hub = Row::Pole(self.row(n, |j| Vertex { position: centre, normal, uv: DVec2::new(wedge_u(j, n), 0.0) }));
-        let ring = Row::Ring(self.row(n + 1, |j| Vertex { position: rim(j), normal, uv: DVec2::new(ring_u(j, n), 1.0) }));
+        let hub = Row::Pole(self.row(n, |j| Vertex {
+            position: centre,
+            normal,
+            uv: DVec2::new(wedge_u(j, n), 0.0),
+        }));
+        let ring = Row::Ring(self.row(n + 1, |j| Vertex {
+            position: rim(j),
+            normal,
+            uv: DVec2::new(ring_u(j, n), 1.0),
+        }));
         // Seen from below (-y) the rim runs clockwise, so the bottom cap goes from the hub out.
         if side < 0.0 {
             self.strip(hub, ring, n);
@@ -713,21 +844,54 @@ mod tests {
     use glam::{DMat4, DVec3, Vec2, Vec3};
     use proptest::prelude::*;
 
-    use super::{cone, cube_topology, cylinder, sphere, subdivided_cube, torus, unit_cube, Mesh, MeshError};
+    use super::{
+        cone, cube_topology, cylinder, sphere, subdivided_cube, torus, unit_cube, Mesh, MeshError,
+    };
     use crate::transform::testing::{angle, unit3};
 
     /// A primitive with its parameters, so tests can compute what its mesh must be.
     #[derive(Clone, Debug)]
     enum Primitive {
-        Cube { c: DVec3, w: f64, n: [u32; 3] },
-        Sphere { c: DVec3, r: f64, npv: u32, nph: u32 },
-        Cylinder { c: DVec3, r: f64, h: f64, npv: u32, nph: u32 },
-        Cone { c: DVec3, r: f64, h: f64, npv: u32, nph: u32 },
-        Torus { c: DVec3, inner: f64, outer: f64, major: u32, minor: u32 },
+        Cube {
+            c: DVec3,
+            w: f64,
+            n: [u32; 3],
+        },
+        Sphere {
+            c: DVec3,
+            r: f64,
+            npv: u32,
+            nph: u32,
+        },
+        Cylinder {
+            c: DVec3,
+            r: f64,
+            h: f64,
+            npv: u32,
+            nph: u32,
+        },
+        Cone {
+            c: DVec3,
+            r: f64,
+            h: f64,
+            npv: u32,
+            nph: u32,
+        },
+        Torus {
+            c: DVec3,
+            inner: f64,
+            outer: f64,
+            major: u32,
+            minor: u32,
+        },
     }
 
+    /// A point in [-2, 2]³, often exactly the origin (where rounding of sin(2π) would show).
     fn center() -> impl Strategy<Value = DVec3> {
-        (-2.0..2.0, -2.0..2.0, -2.0..2.0).prop_map(|(x, y, z)| DVec3::new(x, y, z))
+        prop_oneof![
+            Just(DVec3::ZERO),
+            (-2.0..2.0, -2.0..2.0, -2.0..2.0).prop_map(|(x, y, z)| DVec3::new(x, y, z)),
+        ]
     }
 
     fn primitive() -> impl Strategy<Value = Primitive> {
@@ -741,9 +905,17 @@ mod tests {
                 .prop_map(|(c, r, h, npv, nph)| Primitive::Cylinder { c, r, h, npv, nph }),
             (center(), size.clone(), size.clone(), 2..8_u32, 3..24_u32)
                 .prop_map(|(c, r, h, npv, nph)| Primitive::Cone { c, r, h, npv, nph }),
-            (center(), size.clone(), 0.1..3.0_f64, 3..24_u32, 3..24_u32).prop_map(|(c, inner, tube, major, minor)| {
-                Primitive::Torus { c, inner, outer: inner + tube, major, minor }
-            }),
+            (center(), size.clone(), 0.1..3.0_f64, 3..24_u32, 3..24_u32).prop_map(
+                |(c, inner, tube, major, minor)| {
+                    Primitive::Torus {
+                        c,
+                        inner,
+                        outer: inner + tube,
+                        major,
+                        minor,
+                    }
+                }
+            ),
         ]
     }
 
@@ -760,7 +932,13 @@ mod tests {
                 Primitive::Sphere { c, r, npv, nph } => sphere(c, r, npv, nph),
                 Primitive::Cylinder { c, r, h, npv, nph } => cylinder(c, r, h, npv, nph),
                 Primitive::Cone { c, r, h, npv, nph } => cone(c, r, h, npv, nph),
-                Primitive::Torus { c, inner, outer, major, minor } => torus(c, inner, outer, major, minor),
+                Primitive::Torus {
+                    c,
+                    inner,
+                    outer,
+                    major,
+                    minor,
+                } => torus(c, inner, outer, major, minor),
             }
             .expect("valid parameters")
         }
@@ -787,8 +965,12 @@ mod tests {
             let around = |n: u32| sinc(TAU / f64::from(n));
             match *self {
                 Primitive::Cube { w, .. } => w.powi(3),
-                Primitive::Cylinder { nph, .. } | Primitive::Cone { nph, .. } => self.analytic_volume() * around(nph),
-                Primitive::Torus { major, minor, .. } => self.analytic_volume() * around(major) * around(minor),
+                Primitive::Cylinder { nph, .. } | Primitive::Cone { nph, .. } => {
+                    self.analytic_volume() * around(nph)
+                }
+                Primitive::Torus { major, minor, .. } => {
+                    self.analytic_volume() * around(major) * around(minor)
+                }
                 Primitive::Sphere { r, npv, nph, .. } => {
                     // P = fan of triangles (0, v_i, v_i+1), v_i = r (cos φ_i, sin φ_i): area
                     // r² sin(π/k) / 2, centroid ρ = r (cos φ_i + cos φ_i+1) / 3.
@@ -796,7 +978,10 @@ mod tests {
                     let phi = |i: f64| -PI / 2.0 + PI * i / k;
                     let integral: f64 = (0..npv - 1)
                         .map(f64::from)
-                        .map(|i| r * r * (PI / k).sin() / 2.0 * r * (phi(i).cos() + phi(i + 1.0).cos()) / 3.0)
+                        .map(|i| {
+                            r * r * (PI / k).sin() / 2.0 * r * (phi(i).cos() + phi(i + 1.0).cos())
+                                / 3.0
+                        })
                         .sum();
                     f64::from(nph) * (TAU / f64::from(nph)).sin() * integral
                 }
@@ -810,9 +995,15 @@ mod tests {
             let step = |n: u32| TAU / f64::from(n);
             match *self {
                 Primitive::Cube { .. } => 0.0,
-                Primitive::Sphere { npv, nph, .. } => (step(nph).powi(2) + (PI / f64::from(npv - 1)).powi(2)) / 3.0,
-                Primitive::Cylinder { nph, .. } | Primitive::Cone { nph, .. } => step(nph).powi(2) / 3.0,
-                Primitive::Torus { major, minor, .. } => (step(major).powi(2) + step(minor).powi(2)) / 3.0,
+                Primitive::Sphere { npv, nph, .. } => {
+                    (step(nph).powi(2) + (PI / f64::from(npv - 1)).powi(2)) / 3.0
+                }
+                Primitive::Cylinder { nph, .. } | Primitive::Cone { nph, .. } => {
+                    step(nph).powi(2) / 3.0
+                }
+                Primitive::Torus { major, minor, .. } => {
+                    (step(major).powi(2) + step(minor).powi(2)) / 3.0
+                }
             }
         }
     }
@@ -830,7 +1021,10 @@ mod tests {
                 *ids.entry(key).or_insert(next)
             })
             .collect();
-        mesh.triangles.iter().map(|t| t.map(|i| id[i as usize])).collect()
+        mesh.triangles
+            .iter()
+            .map(|t| t.map(|i| id[i as usize]))
+            .collect()
     }
 
     /// Every welded triangle has three distinct vertices and every directed edge appears
@@ -839,14 +1033,30 @@ mod tests {
     fn check_closed(mesh: &Mesh) -> Result<(), TestCaseError> {
         let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
         for t in welded_triangles(mesh) {
-            prop_assert!(t[0] != t[1] && t[1] != t[2] && t[2] != t[0], "degenerate triangle {t:?}");
+            prop_assert!(
+                t[0] != t[1] && t[1] != t[2] && t[2] != t[0],
+                "degenerate triangle {t:?}"
+            );
             for k in 0..3 {
                 *edges.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
             }
         }
         for (&(a, b), &count) in &edges {
-            prop_assert_eq!(count, 1, "directed edge ({}, {}) used {} times", a, b, count);
-            prop_assert_eq!(edges.get(&(b, a)).copied(), Some(1), "edge ({}, {}) has no reverse", a, b);
+            prop_assert_eq!(
+                count,
+                1,
+                "directed edge ({}, {}) used {} times",
+                a,
+                b,
+                count
+            );
+            prop_assert_eq!(
+                edges.get(&(b, a)).copied(),
+                Some(1),
+                "edge ({}, {}) has no reverse",
+                a,
+                b
+            );
         }
         Ok(())
     }
@@ -864,12 +1074,15 @@ mod tests {
 
     /// A mesh of random triangles over `points` (points in a box), sharing vertices.
     fn random_mesh() -> impl Strategy<Value = Mesh> {
-        let point = (-1.0..1.0_f32, -1.0..1.0_f32, -1.0..1.0_f32).prop_map(|(x, y, z)| Vec3::new(x, y, z));
+        let point =
+            (-1.0..1.0_f32, -1.0..1.0_f32, -1.0..1.0_f32).prop_map(|(x, y, z)| Vec3::new(x, y, z));
         prop::collection::vec(point, 3..12).prop_flat_map(|positions| {
             let n = positions.len() as u32;
-            let triangle = (0..n, 0..n, 0..n).prop_filter("distinct", |(a, b, c)| a != b && b != c && c != a);
+            let triangle =
+                (0..n, 0..n, 0..n).prop_filter("distinct", |(a, b, c)| a != b && b != c && c != a);
             prop::collection::vec(triangle, 1..20).prop_map(move |tris| {
-                let triangles: Vec<[u32; 3]> = tris.into_iter().map(|(a, b, c)| [a, b, c]).collect();
+                let triangles: Vec<[u32; 3]> =
+                    tris.into_iter().map(|(a, b, c)| [a, b, c]).collect();
                 Mesh {
                     positions: positions.clone(),
                     normals: vec![Vec3::ZERO; positions.len()],
@@ -881,13 +1094,21 @@ mod tests {
         })
     }
 
-    /// A random affine map: per-axis scale (either sign, |s| in [0.25, 4]), a rotation about a
-    /// random axis by a random angle, then a translation.
+    /// A random affine map: a rotation, a per-axis scale (either sign, |s| in [0.25, 4]),
+    /// another rotation (each about a random axis by a random angle), then a translation; so
+    /// the scaling axes are not the mesh's.
     fn affine() -> impl Strategy<Value = DMat4> {
         let factor = (0.25..4.0_f64, any::<bool>()).prop_map(|(s, neg)| if neg { -s } else { s });
-        (factor.clone(), factor.clone(), factor, unit3(), angle(), center()).prop_map(|(x, y, z, axis, a, t)| {
-            DMat4::from_translation(t) * DMat4::from_axis_angle(axis, a) * DMat4::from_scale(DVec3::new(x, y, z))
-        })
+        let rotation = || (unit3(), angle()).prop_map(|(axis, a)| DMat4::from_axis_angle(axis, a));
+        (
+            rotation(),
+            (factor.clone(), factor.clone(), factor),
+            rotation(),
+            center(),
+        )
+            .prop_map(|(r1, (x, y, z), r2, t)| {
+                DMat4::from_translation(t) * r2 * DMat4::from_scale(DVec3::new(x, y, z)) * r1
+            })
     }
 
     proptest! {
@@ -916,12 +1137,18 @@ mod tests {
             for (i, n) in mesh.normals.iter().enumerate() {
                 prop_assert!((n.length() - 1.0).abs() < 1e-5, "normal {i} = {n}");
             }
+            // Smooth normals lean less than 90° from their faces' (at most a division step of
+            // 2π/3); flat faces (cube faces, the caps: the only horizontal triangles of the
+            // cylinder and the cone) carry their face normal.
+            let cube = matches!(p, Primitive::Cube { .. });
+            let capped = matches!(p, Primitive::Cylinder { .. } | Primitive::Cone { .. });
             for (t, tri) in mesh.triangles.iter().enumerate() {
                 let face = mesh.face_normal(t);
+                let flat = cube || capped && face.y.abs() == 1.0;
                 for &i in tri {
                     let n = mesh.normals[i as usize];
-                    // Within half a division step of the face normal (exactly it on flat faces).
-                    prop_assert!(n.dot(face) > 0.7, "triangle {t}: vertex normal {n} vs face {face}");
+                    let least = if flat { 1.0 - 1e-6 } else { 0.0 };
+                    prop_assert!(n.dot(face) > least, "triangle {t}: vertex normal {n} vs face {face}");
                 }
             }
             for uv in &mesh.uvs {
@@ -986,7 +1213,13 @@ mod tests {
     fn invalid_parameters_are_rejected() {
         let c = DVec3::ZERO;
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
-            assert!(matches!(sphere(c, bad, 8, 8), Err(MeshError::InvalidParameter { .. })), "radius {bad}");
+            assert!(
+                matches!(
+                    sphere(c, bad, 8, 8),
+                    Err(MeshError::InvalidParameter { .. })
+                ),
+                "radius {bad}"
+            );
             assert!(cylinder(c, bad, 1.0, 2, 8).is_err() && cylinder(c, 1.0, bad, 2, 8).is_err());
             assert!(cone(c, bad, 1.0, 2, 8).is_err() && cone(c, 1.0, bad, 2, 8).is_err());
             assert!(torus(c, bad, 2.0, 8, 8).is_err() && torus(c, 1.0, bad, 8, 8).is_err());
@@ -1010,7 +1243,9 @@ mod tests {
         // Too many vertices, including counts that overflow u32 or u64 arithmetic.
         let many = |r: Result<Mesh, MeshError>| matches!(r, Err(MeshError::TooManyVertices { .. }));
         assert!(many(sphere(c, 1.0, u32::MAX, u32::MAX)) && many(torus(c, 1.0, 2.0, u32::MAX, 3)));
-        assert!(many(cylinder(c, 1.0, 1.0, u32::MAX, u32::MAX)) && many(cone(c, 1.0, 1.0, 5000, 5000)));
+        assert!(
+            many(cylinder(c, 1.0, 1.0, u32::MAX, u32::MAX)) && many(cone(c, 1.0, 1.0, 5000, 5000))
+        );
         assert!(many(subdivided_cube(c, 1.0, u32::MAX, u32::MAX, u32::MAX)));
         // Coordinates beyond f32.
         assert!(sphere(c, 1e39, 8, 8).is_err() && sphere(DVec3::splat(4e38), 1.0, 8, 8).is_err());
@@ -1022,7 +1257,11 @@ mod tests {
         assert_eq!(cube.vertices.len(), 8);
         assert_eq!(cube.faces.len(), 6);
         for v in cube.vertices {
-            assert_eq!(v.abs(), DVec3::splat(0.5), "corner {v} of the cube [-0.5, 0.5]^3");
+            assert_eq!(
+                v.abs(),
+                DVec3::splat(0.5),
+                "corner {v} of the cube [-0.5, 0.5]^3"
+            );
         }
         let mut edges: HashMap<(u32, u32), usize> = HashMap::new();
         for face in cube.faces {
@@ -1039,11 +1278,16 @@ mod tests {
         }
         // 12 edges, each used once in each direction: V - E + F = 8 - 12 + 6 = 2.
         assert_eq!(edges.len(), 24);
-        assert!(edges.iter().all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1)));
+        assert!(edges
+            .iter()
+            .all(|(&(a, b), &n)| n == 1 && edges.get(&(b, a)) == Some(&1)));
         // The mesh stores 4 vertices per face for flat normals.
         let mesh = unit_cube();
         assert_eq!((mesh.positions.len(), mesh.triangle_count()), (24, 12));
-        assert_eq!(mesh, subdivided_cube(DVec3::ZERO, 1.0, 2, 2, 2).expect("valid"));
+        assert_eq!(
+            mesh,
+            subdivided_cube(DVec3::ZERO, 1.0, 2, 2, 2).expect("valid")
+        );
         assert_eq!(welded_triangles(&mesh).iter().flatten().max(), Some(&7));
         assert!((mesh.signed_volume() - 1.0).abs() < 1e-12 && (mesh.area() - 6.0).abs() < 1e-12);
     }
@@ -1054,29 +1298,57 @@ mod tests {
         // (npx-1)(npy-1) quads on the two z faces, and likewise: 2 (2*3 + 3*4 + 4*2) quads.
         assert_eq!(mesh.triangle_count(), 2 * 2 * (2 * 3 + 3 * 4 + 4 * 2));
         assert_eq!(mesh.positions.len(), 2 * (3 * 4 + 4 * 5 + 5 * 3));
-        let (lo, hi) = mesh.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
-        assert_eq!((lo, hi), (Vec3::new(0.0, 1.0, 2.0), Vec3::new(2.0, 3.0, 4.0)));
+        let (lo, hi) = mesh
+            .positions
+            .iter()
+            .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| {
+                (lo.min(*p), hi.max(*p))
+            });
+        assert_eq!(
+            (lo, hi),
+            (Vec3::new(0.0, 1.0, 2.0), Vec3::new(2.0, 3.0, 4.0))
+        );
     }
 
     #[test]
     fn lab_primitives_have_the_stated_extents() {
         let c = DVec3::new(1.0, -2.0, 0.5);
-        let bounds = |m: &Mesh| m.positions.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| (lo.min(*p), hi.max(*p)));
+        let bounds = |m: &Mesh| {
+            m.positions
+                .iter()
+                .fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| {
+                    (lo.min(*p), hi.max(*p))
+                })
+        };
         let close = |a: Vec3, b: DVec3| (a.as_dvec3() - b).abs().max_element() < 1e-6;
         // Cylinder and cone: centre in the middle of the axis, axis along y.
         for m in [cylinder(c, 0.5, 3.0, 2, 16), cone(c, 0.5, 3.0, 2, 16)] {
             let (lo, hi) = bounds(&m.expect("valid"));
-            assert!(close(lo, c - DVec3::new(0.5, 1.5, 0.5)) && close(hi, c + DVec3::new(0.5, 1.5, 0.5)), "{lo} {hi}");
+            assert!(
+                close(lo, c - DVec3::new(0.5, 1.5, 0.5))
+                    && close(hi, c + DVec3::new(0.5, 1.5, 0.5)),
+                "{lo} {hi}"
+            );
         }
         // Torus: inner and outer equators at 1 and 3, so the tube radius is 1.
         let (lo, hi) = bounds(&torus(c, 1.0, 3.0, 16, 8).expect("valid"));
-        assert!(close(lo, c - DVec3::new(3.0, 1.0, 3.0)) && close(hi, c + DVec3::new(3.0, 1.0, 3.0)), "{lo} {hi}");
+        assert!(
+            close(lo, c - DVec3::new(3.0, 1.0, 3.0)) && close(hi, c + DVec3::new(3.0, 1.0, 3.0)),
+            "{lo} {hi}"
+        );
         let ring = torus(c, 1.0, 3.0, 16, 8).expect("valid");
-        let closest = ring.positions.iter().map(|p| (p.as_dvec3() - c).length()).fold(f64::MAX, f64::min);
+        let closest = ring
+            .positions
+            .iter()
+            .map(|p| (p.as_dvec3() - c).length())
+            .fold(f64::MAX, f64::min);
         assert!((closest - 1.0).abs() < 1e-6, "inner equator at {closest}");
         // The coarsest sphere is a bipyramid: two poles, one ring of NPH points.
         let bipyramid = sphere(c, 1.0, 3, 4).expect("valid");
-        assert_eq!(welded_triangles(&bipyramid).iter().flatten().max(), Some(&5));
+        assert_eq!(
+            welded_triangles(&bipyramid).iter().flatten().max(),
+            Some(&5)
+        );
         assert_eq!(bipyramid.triangle_count(), 8);
     }
 
@@ -1106,13 +1378,62 @@ mod tests {
             f(&mut m);
             m.validate().expect_err("defect must be found")
         };
-        assert!(matches!(broken(|m| { m.normals.pop(); }), MeshError::AttributeCount { attribute: "normals", .. }));
-        assert!(matches!(broken(|m| { m.uvs.push(Vec2::ZERO); }), MeshError::AttributeCount { attribute: "uvs", .. }));
-        assert!(matches!(broken(|m| { m.materials.clear(); }), MeshError::AttributeCount { attribute: "materials", .. }));
-        assert_eq!(broken(|m| m.positions[3].y = f32::NAN), MeshError::NonFinite { attribute: "position", index: 3 });
-        assert_eq!(broken(|m| m.normals[5].x = f32::INFINITY), MeshError::NonFinite { attribute: "normal", index: 5 });
-        assert_eq!(broken(|m| m.uvs[7].x = f32::NAN), MeshError::NonFinite { attribute: "uv", index: 7 });
-        assert_eq!(broken(|m| m.triangles[2][1] = 24), MeshError::IndexOutOfRange { triangle: 2, vertex: 24, count: 24 });
+        assert!(matches!(
+            broken(|m| {
+                m.normals.pop();
+            }),
+            MeshError::AttributeCount {
+                attribute: "normals",
+                ..
+            }
+        ));
+        assert!(matches!(
+            broken(|m| {
+                m.uvs.push(Vec2::ZERO);
+            }),
+            MeshError::AttributeCount {
+                attribute: "uvs",
+                ..
+            }
+        ));
+        assert!(matches!(
+            broken(|m| {
+                m.materials.clear();
+            }),
+            MeshError::AttributeCount {
+                attribute: "materials",
+                ..
+            }
+        ));
+        assert_eq!(
+            broken(|m| m.positions[3].y = f32::NAN),
+            MeshError::NonFinite {
+                attribute: "position",
+                index: 3
+            }
+        );
+        assert_eq!(
+            broken(|m| m.normals[5].x = f32::INFINITY),
+            MeshError::NonFinite {
+                attribute: "normal",
+                index: 5
+            }
+        );
+        assert_eq!(
+            broken(|m| m.uvs[7].x = f32::NAN),
+            MeshError::NonFinite {
+                attribute: "uv",
+                index: 7
+            }
+        );
+        assert_eq!(
+            broken(|m| m.triangles[2][1] = 24),
+            MeshError::IndexOutOfRange {
+                triangle: 2,
+                vertex: 24,
+                count: 24
+            }
+        );
     }
 
     #[test]
@@ -1135,7 +1456,10 @@ mod tests {
         let mirrored = ball.transformed(DMat4::from_scale(DVec3::new(-1.0, 1.0, 1.0)));
         assert!((mirrored.signed_volume() - ball.signed_volume()).abs() < 1e-6);
         for (p, n) in mirrored.positions.iter().zip(&mirrored.normals) {
-            assert!((*p - *n).length() < 1e-6, "normal {n} at {p} must stay radial and outward");
+            assert!(
+                (*p - *n).length() < 1e-6,
+                "normal {n} at {p} must stay radial and outward"
+            );
         }
         // A singular map flattens the mesh without producing NaN.
         let flat = ball.transformed(DMat4::from_scale(DVec3::new(1.0, 0.0, 1.0)));

@@ -1,4 +1,5 @@
-//! Build-time shader compilation for imsynth-vk: every `*.comp` under a shader root is compiled
+//! Build-time shader compilation for imsynth-vk: every `*.comp` under a shader root (and the
+//! benchmark-only `*.vert` / `*.frag` of the driver-rasterizer comparison) is compiled
 //! to SPIR-V (Vulkan 1.2 target) with shaderc, resolving `#include "..."` against the root's
 //! `common/` folder. Inputs are sorted and every shader and include is reported with
 //! `cargo:rerun-if-changed`, so builds are reproducible and incremental.
@@ -6,7 +7,14 @@
 use std::fs;
 use std::path::{Path, PathBuf};
 
-fn collect(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
+/// Shader stages by file extension.
+const STAGES: [(&str, shaderc::ShaderKind); 3] = [
+    ("comp", shaderc::ShaderKind::Compute),
+    ("vert", shaderc::ShaderKind::Vertex),
+    ("frag", shaderc::ShaderKind::Fragment),
+];
+
+fn collect(dir: &Path, ext: &[&str], out: &mut Vec<PathBuf>) {
     let Ok(entries) = fs::read_dir(dir) else {
         return;
     };
@@ -14,18 +22,20 @@ fn collect(dir: &Path, ext: &str, out: &mut Vec<PathBuf>) {
         let path = entry.path();
         if path.is_dir() {
             collect(&path, ext, out);
-        } else if path.extension().is_some_and(|e| e == ext) {
+        } else if path.extension().is_some_and(|e| ext.iter().any(|x| e == *x)) {
             out.push(path);
         }
     }
 }
 
-/// The SPIR-V file name of a shader: its path under the root with `/` turned into `_`
-/// (`zbuffer/vertex.comp` -> `zbuffer_vertex.spv`).
+/// The SPIR-V file name of a shader: its path under the root with `/` turned into `_`, the
+/// `.comp` extension dropped and others kept (`zbuffer/vertex.comp` -> `zbuffer_vertex.spv`,
+/// `bench/driver.vert` -> `bench_driver_vert.spv`).
 #[must_use]
 pub fn spirv_name(root: &Path, source: &Path) -> String {
     let rel = source.strip_prefix(root).unwrap_or(source);
-    format!("{}.spv", rel.with_extension("").to_string_lossy().replace(['/', '\\'], "_"))
+    let stem = if rel.extension().is_some_and(|e| e == "comp") { rel.with_extension("") } else { rel.to_path_buf() };
+    format!("{}.spv", stem.to_string_lossy().replace(['/', '\\', '.'], "_"))
 }
 
 /// Compiles every `*.comp` under `root` into `out_dir`. Returns the written SPIR-V paths, or
@@ -37,13 +47,13 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
     println!("cargo:rerun-if-changed={}", root.display());
     let common = root.join("common");
     let mut includes = Vec::new();
-    collect(&common, "glsl", &mut includes);
+    collect(&common, &["glsl"], &mut includes);
     includes.sort();
     for inc in &includes {
         println!("cargo:rerun-if-changed={}", inc.display());
     }
     let mut sources = Vec::new();
-    collect(root, "comp", &mut sources);
+    collect(root, &STAGES.map(|(e, _)| e), &mut sources);
     sources.sort();
 
     let compiler = shaderc::Compiler::new().map_err(|e| format!("shaderc: {e}"))?;
@@ -63,7 +73,11 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
                 .map_err(|e| format!("cannot include {}: {e}", path.display()))
         });
         let file_name = src.to_string_lossy();
-        match compiler.compile_into_spirv(&text, shaderc::ShaderKind::Compute, &file_name, "main", Some(&options)) {
+        let kind = STAGES
+            .iter()
+            .find(|(e, _)| src.extension().is_some_and(|x| x == *e))
+            .map_or(shaderc::ShaderKind::Compute, |&(_, k)| k);
+        match compiler.compile_into_spirv(&text, kind, &file_name, "main", Some(&options)) {
             Ok(artifact) => {
                 let spv = out_dir.join(spirv_name(root, src));
                 fs::write(&spv, artifact.as_binary_u8()).map_err(|e| format!("{}: {e}", spv.display()))?;
@@ -88,6 +102,7 @@ mod tests {
         let root = Path::new("/s");
         assert_eq!(spirv_name(root, Path::new("/s/zbuffer/vertex.comp")), "zbuffer_vertex.spv");
         assert_eq!(spirv_name(root, Path::new("/s/a/b/c.comp")), "a_b_c.spv");
+        assert_eq!(spirv_name(root, Path::new("/s/bench/driver.vert")), "bench_driver_vert.spv");
     }
 
     #[test]

@@ -25,39 +25,36 @@ Lighting illuminate(GpuMaterial m, vec3 p, vec3 n, vec3 v) {
     Lighting out_l;
     out_l.diffuse = frame.ambient.xyz * m.ka;
     out_l.specular = vec3(0.0);
-    for (uint k = 0u; k < frame.light_count; ++k) {
+    // The bound is read before the loop: GPU-assisted validation instruments buffer reads in
+    // a loop condition into a CFG that Mesa 22.3's SPIR-V parser rejects ("Invalid back or
+    // cross-edge in the CFG").
+    uint light_count = frame.light_count;
+    for (uint k = 0u; k < light_count; ++k) {
         GpuLight light = lights[k];
-        vec3 l;
-        float att;
-        if (light.kind == LIGHT_DIRECTIONAL) {
-            l = -light.direction.xyz;
-            att = 1.0;
-        } else {
+        vec3 l = -light.direction.xyz;
+        float att = 1.0;
+        bool lit = true;
+        if (light.kind != LIGHT_DIRECTIONAL) {
             vec3 d = light.position.xyz - p;
             float dist = length(d);
-            if (dist <= 0.0) {
-                continue;
-            }
             vec4 a = light.attenuation_cutoff;
+            lit = dist > 0.0;
             l = d / dist;
             att = min(1.0 / (a.x + a.y * dist + a.z * dist * dist), 1.0);
         }
-        if (light.kind == LIGHT_SPOT) {
+        if (lit && light.kind == LIGHT_SPOT) {
             float cos_a = dot(-l, light.direction.xyz);
-            if (cos_a < light.attenuation_cutoff.w) {
-                continue;
-            }
+            lit = cos_a >= light.attenuation_cutoff.w;
             att *= pow(max(cos_a, 0.0), light.exponent);
         }
         float n_dot_l = dot(n, l);
-        if (n_dot_l <= 0.0 || isinf(att) || isnan(att)) {
-            continue;
+        if (lit && n_dot_l > 0.0 && !isinf(att) && !isnan(att)) {
+            vec3 ip = light.color.xyz * att;
+            out_l.diffuse += ip * (m.kd * n_dot_l);
+            vec3 r = n * (2.0 * n_dot_l) - l;
+            float r_dot_v = max(dot(r, v), 0.0);
+            out_l.specular += ip * (m.ks * pow(r_dot_v, m.shininess));
         }
-        vec3 ip = light.color.xyz * att;
-        out_l.diffuse += ip * (m.kd * n_dot_l);
-        vec3 r = n * (2.0 * n_dot_l) - l;
-        float r_dot_v = max(dot(r, v), 0.0);
-        out_l.specular += ip * (m.ks * pow(r_dot_v, m.shininess));
     }
     return out_l;
 }

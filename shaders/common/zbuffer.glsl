@@ -71,7 +71,7 @@ const uint KIND_LARGE = 2u;
 struct SetupTri {
     int x[3];
     int y[3];
-    ivec4 bbox;
+    int bbox[4]; // min x, min y, max x, max y (scalar array: 4-byte aligned as in Rust)
     float z0;
     float dz1;
     float dz2;

@@ -83,7 +83,7 @@ void main() {
                 next[m] = a;
                 m += 1;
             }
-            if ((da >= 0.0) != (db >= 0.0) && m < MAX_POLYGON) {
+            if (((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0)) && m < MAX_POLYGON) {
                 next[m] = da >= 0.0 ? lerp4(a, b, da / (da - db)) : lerp4(b, a, db / (db - da));
                 m += 1;
             }

@@ -21,8 +21,8 @@ void main() {
     if (t.kind != KIND_SMALL) {
         return;
     }
-    for (int py = t.bbox.y; py <= t.bbox.w; ++py) {
-        for (int px = t.bbox.x; px <= t.bbox.z; ++px) {
+    for (int py = t.bbox[1]; py <= t.bbox[3]; ++py) {
+        for (int px = t.bbox[0]; px <= t.bbox[2]; ++px) {
             uint64_t v = cover(t, px, py);
             uint p = uint(py) * frame.width + uint(px);
             if (v < vis[p]) {

@@ -33,8 +33,8 @@ void main() {
         uint k = base + local;
         if (k < n) {
             uint idx = large[k];
-            ivec4 b = setup[idx].bbox;
-            if (b.x <= tile_max.x && b.z >= tile_min.x && b.y <= tile_max.y && b.w >= tile_min.y) {
+            SetupTri t = setup[idx];
+            if (t.bbox[0] <= tile_max.x && t.bbox[2] >= tile_min.x && t.bbox[1] <= tile_max.y && t.bbox[3] >= tile_min.y) {
                 uint slot = atomicAdd(s_count, 1u);
                 s_list[slot] = idx;
             }
@@ -44,7 +44,7 @@ void main() {
         if (inside) {
             for (uint j = 0u; j < m; ++j) {
                 SetupTri t = setup[s_list[j]];
-                if (pix.x >= t.bbox.x && pix.x <= t.bbox.z && pix.y >= t.bbox.y && pix.y <= t.bbox.w) {
+                if (pix.x >= t.bbox[0] && pix.x <= t.bbox[2] && pix.y >= t.bbox[1] && pix.y <= t.bbox[3]) {
                     best = min(best, cover(t, pix.x, pix.y));
                 }
             }

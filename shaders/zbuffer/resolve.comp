@@ -53,19 +53,7 @@ vec3 vec3_at(uint i) { return vec3(positions[3 * i], positions[3 * i + 1], posit
 vec3 normal_at(uint i) { return vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]); }
 vec2 uv_at(uint i) { return vec2(uvs[2 * i], uvs[2 * i + 1]); }
 
-void main() {
-    uvec2 pix = gl_GlobalInvocationID.xy;
-    if (pix.x >= frame.width || pix.y >= frame.height) {
-        return;
-    }
-    uint i = pix.y * frame.width + pix.x;
-    uint64_t v = vis[i];
-    if (v == VIS_CLEAR) {
-        out_color[i] = frame.background;
-        out_normal_depth[i] = vec4(0.0, 0.0, 0.0, uintBitsToFloat(0x7f800000u));
-        out_ids[i] = uvec2(0u);
-        return;
-    }
+void shade_hit(uint i, uvec2 pix, uint64_t v) {
     uint tri = uint(v & 0xffffffffUL);
     uvec3 idx = uvec3(indices[3 * tri], indices[3 * tri + 1], indices[3 * tri + 2]);
     vec3 b = barycentrics(clip[idx.x], clip[idx.y], clip[idx.z], pix.x, pix.y);
@@ -105,4 +93,19 @@ void main() {
     out_color[i] = vec4(rgb, 1.0);
     out_normal_depth[i] = vec4(normal, -view_p.z);
     out_ids[i] = uvec2(info.object + 1u, tri + 1u);
+}
+
+void main() {
+    uvec2 pix = gl_GlobalInvocationID.xy;
+    if (pix.x < frame.width && pix.y < frame.height) {
+        uint i = pix.y * frame.width + pix.x;
+        uint64_t v = vis[i];
+        if (v == VIS_CLEAR) {
+            out_color[i] = frame.background;
+            out_normal_depth[i] = vec4(0.0, 0.0, 0.0, uintBitsToFloat(0x7f800000u));
+            out_ids[i] = uvec2(0u);
+        } else {
+            shade_hit(i, pix, v);
+        }
+    }
 }

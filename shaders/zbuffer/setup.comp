@@ -29,7 +29,7 @@ void main() {
     SetupTri s;
     s.tri = t.tri;
     s.kind = KIND_DROPPED;
-    s.bbox = ivec4(0);
+    s.bbox = int[4](0, 0, 0, 0);
     s.z0 = 0.0;
     s.dz1 = 0.0;
     s.dz2 = 0.0;
@@ -68,15 +68,15 @@ void main() {
     int min_y = (min(min(y[0], y[1]), y[2]) + half_px - 1) >> SUBPIXEL_BITS;
     int max_x = (max(max(x[0], x[1]), x[2]) - half_px) >> SUBPIXEL_BITS;
     int max_y = (max(max(y[0], y[1]), y[2]) - half_px) >> SUBPIXEL_BITS;
-    ivec4 bbox = ivec4(max(min_x, 0), max(min_y, 0), min(max_x, int(frame.width) - 1), min(max_y, int(frame.height) - 1));
-    if (bbox.x > bbox.z || bbox.y > bbox.w) {
+    int bbox[4] = int[4](max(min_x, 0), max(min_y, 0), min(max_x, int(frame.width) - 1), min(max_y, int(frame.height) - 1));
+    if (bbox[0] > bbox[2] || bbox[1] > bbox[3]) {
         s.x = int[3](0, 0, 0);
         s.y = int[3](0, 0, 0);
         setup[i] = s;
         return;
     }
     s.bbox = bbox;
-    bool small = bbox.z - bbox.x < SMALL_TRIANGLE_EXTENT && bbox.w - bbox.y < SMALL_TRIANGLE_EXTENT;
+    bool small = bbox[2] - bbox[0] < SMALL_TRIANGLE_EXTENT && bbox[3] - bbox[1] < SMALL_TRIANGLE_EXTENT;
     s.z0 = z[0];
     precise float dz1 = z[1] - z[0];
     precise float dz2 = z[2] - z[0];

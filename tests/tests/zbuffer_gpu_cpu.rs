@@ -11,12 +11,17 @@ use imsynth_kernel::raster::render_stages;
 use imsynth_kernel::raster::setup::kind;
 use imsynth_kernel::scene::{Camera, Scene};
 use imsynth_kernel::shade::{Material, ShadingMode, Texture};
-use imsynth_tests::{assert_framebuffers_match, assert_no_validation_messages, gpu_context, perspective_camera, scene_with, triangle_soup};
+use imsynth_tests::{assert_framebuffers_match, assert_no_validation_messages, gpu_context, gpu_context_with, perspective_camera, scene_with, triangle_soup};
+use imsynth_vk::Validation;
 use imsynth_vk::zbuffer::ZBuffer;
 
 /// Renders on both paths and compares everything; returns the number of covered pixels.
 fn gpu_equals_cpu(scene: &Scene) -> usize {
-    let ctx = gpu_context();
+    gpu_equals_cpu_with(scene, Validation::Standard)
+}
+
+fn gpu_equals_cpu_with(scene: &Scene, validation: Validation) -> usize {
+    let ctx = gpu_context_with(validation);
     let zb = ZBuffer::new(&ctx).expect("pipelines").keep_visibility(true);
     let gpu = zb.render(scene).expect("GPU render");
     let cpu = render_stages(scene).expect("CPU render");
@@ -246,4 +251,14 @@ fn renders_are_deterministic() {
     let bits = |fb: &imsynth_kernel::image::Framebuffer| fb.color.iter().flatten().map(|c| c.to_bits()).collect::<Vec<_>>();
     assert_eq!(bits(&a.framebuffer), bits(&b.framebuffer));
     assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn small_scenes_are_clean_under_gpu_assisted_and_sync_validation() {
+    let near = triangle_soup(&[[v(-1.0, -0.5, 0.0), v(1.0, -0.5, 0.0), v(0.0, -0.2, 2.95)]]);
+    let big = triangle_soup(&[[v(-500.0, -400.0, -1.0), v(500.0, -400.0, -1.0), v(0.0, 600.0, -1.0)]]);
+    for validation in [Validation::GpuAssisted, Validation::Sync] {
+        let scene = scene_with(camera(), 32, 24, vec![(near.clone(), ShadingMode::Phong), (big.clone(), ShadingMode::Flat), ball(ShadingMode::Gouraud)]);
+        assert_eq!(gpu_equals_cpu_with(&scene, validation), 32 * 24);
+    }
 }

@@ -25,6 +25,15 @@ impl<'c> Buffer<'c> {
     /// A size over `maxMemoryAllocationSize` or the heap ([`VkError::Limit`]), or a failed
     /// creation or allocation.
     pub fn new(ctx: &'c Context, name: &str, size: u64, location: MemoryLocation) -> Result<Self> {
+        Self::with_usage(ctx, name, size, location, vk::BufferUsageFlags::empty())
+    }
+
+    /// As [`Buffer::new`] with `extra` usage flags (vertex or index buffers of the benchmark's
+    /// graphics pipeline).
+    ///
+    /// # Errors
+    /// As [`Buffer::new`].
+    pub fn with_usage(ctx: &'c Context, name: &str, size: u64, location: MemoryLocation, extra: vk::BufferUsageFlags) -> Result<Self> {
         let size = size.max(4).next_multiple_of(4);
         ctx.check_allocation(&format!("buffer '{name}'"), size)?;
         let info = vk::BufferCreateInfo::default()
@@ -32,7 +41,8 @@ impl<'c> Buffer<'c> {
             .usage(
                 vk::BufferUsageFlags::STORAGE_BUFFER
                     | vk::BufferUsageFlags::TRANSFER_SRC
-                    | vk::BufferUsageFlags::TRANSFER_DST,
+                    | vk::BufferUsageFlags::TRANSFER_DST
+                    | extra,
             )
             .sharing_mode(vk::SharingMode::EXCLUSIVE);
         let device = ctx.device();

@@ -106,6 +106,9 @@ pub struct DeviceInfo {
     pub timestamp_period_ns: f32,
     /// Whether 64-bit integer atomics on storage buffers are supported.
     pub buffer_int64_atomics: bool,
+    /// Whether `geometryShader` is supported (enabled when present; the benchmark's
+    /// driver-rasterizer reference needs it for `gl_PrimitiveID` in fragment shaders).
+    pub geometry_shader: bool,
 }
 
 impl std::fmt::Display for DeviceInfo {
@@ -152,6 +155,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
     // SAFETY: as above.
     unsafe { instance.get_physical_device_features2(pd, &mut features2) };
     let int64 = features2.features.shader_int64 == vk::TRUE;
+    let geometry_shader = features2.features.geometry_shader == vk::TRUE;
     // SAFETY: as above.
     let memory = unsafe { instance.get_physical_device_memory_properties(pd) };
     let device_local_heap = memory.memory_heaps[..memory.memory_heap_count as usize]
@@ -178,6 +182,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         max_compute_work_group_count: props.limits.max_compute_work_group_count,
         timestamp_period_ns: props.limits.timestamp_period,
         buffer_int64_atomics: int64 && f12.shader_buffer_int64_atomics == vk::TRUE,
+        geometry_shader,
     }
 }
 
@@ -363,7 +368,7 @@ impl Context {
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_buffer_int64_atomics(true)
             .host_query_reset(true);
-        let base = vk::PhysicalDeviceFeatures::default().shader_int64(true);
+        let base = vk::PhysicalDeviceFeatures::default().shader_int64(true).geometry_shader(info.geometry_shader);
         let mut f2 = vk::PhysicalDeviceFeatures2::default().features(base).push_next(&mut f12);
         let device_info =
             vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).push_next(&mut f2);

@@ -4,11 +4,24 @@
 //! Environment: `IMSYNTH_DEVICE` (index or name substring), `IMSYNTH_VALIDATION`
 //! (`0`, `1`, `sync`, `gpu`), `IMSYNTH_TIMEOUT_S` (fence wait limit, default 60 s).
 
+/// The SPIR-V bytes of a shader compiled by `build.rs`: `spirv!("zbuffer_vertex")` is
+/// `shaders/zbuffer/vertex.comp`.
+macro_rules! spirv {
+    ($file:literal) => {
+        include_bytes!(concat!(env!("OUT_DIR"), "/", $file, ".spv"))
+    };
+}
+
 pub mod batch;
 pub mod buffer;
 pub mod context;
 pub mod debug;
+pub mod deform;
+pub mod driver_raster;
 pub mod error;
+pub mod pipeline;
+pub mod profile;
+pub mod raytrace;
 pub mod shaders;
 pub mod zbuffer;
 
@@ -17,5 +30,3 @@ pub use buffer::{Buffer, MemoryLocation};
 pub use context::{list_devices, Context, ContextOptions, DeviceInfo, Validation};
 pub use error::{Result, VkError};
 pub use pipeline::ComputePipeline;
-
-pub mod pipeline;

@@ -1,44 +1,16 @@
-//! SPIR-V of every compute shader, compiled from `shaders/` by `build.rs`.
+//! SPIR-V of the z-buffer's compute shaders, compiled from `shaders/zbuffer/` by `build.rs`.
 
-macro_rules! spirv {
-    ($(#[$doc:meta])* $name:ident, $file:literal) => {
-        $(#[$doc])*
-        pub const $name: &[u8] = include_bytes!(concat!(env!("OUT_DIR"), "/", $file, ".spv"));
-    };
-}
-
-spirv!(
-    /// `shaders/zbuffer/vertex.comp`: object space to clip space.
-    ZBUFFER_VERTEX,
-    "zbuffer_vertex"
-);
-
-spirv!(
-    /// `shaders/zbuffer/clip.comp`: frustum culling and homogeneous clipping.
-    ZBUFFER_CLIP,
-    "zbuffer_clip"
-);
-
-spirv!(
-    /// `shaders/zbuffer/setup.comp`: fixed-point triangle setup.
-    ZBUFFER_SETUP,
-    "zbuffer_setup"
-);
-
-spirv!(
-    /// `shaders/zbuffer/raster_small.comp`: one invocation per small triangle.
-    ZBUFFER_RASTER_SMALL,
-    "zbuffer_raster_small"
-);
-
-spirv!(
-    /// `shaders/zbuffer/raster_tiles.comp`: 16x16 tiles for large triangles.
-    ZBUFFER_RASTER_TILES,
-    "zbuffer_raster_tiles"
-);
-
-spirv!(
-    /// `shaders/zbuffer/resolve.comp`: shading and output.
-    ZBUFFER_RESOLVE,
-    "zbuffer_resolve"
-);
+/// `shaders/zbuffer/vertex.comp`: object space to clip space.
+pub const ZBUFFER_VERTEX: &[u8] = spirv!("zbuffer_vertex");
+/// `shaders/zbuffer/clip.comp`: frustum culling and homogeneous clipping.
+pub const ZBUFFER_CLIP: &[u8] = spirv!("zbuffer_clip");
+/// `shaders/zbuffer/setup.comp`: fixed-point triangle setup.
+pub const ZBUFFER_SETUP: &[u8] = spirv!("zbuffer_setup");
+/// `shaders/zbuffer/raster_small.comp`: one invocation per small triangle.
+pub const ZBUFFER_RASTER_SMALL: &[u8] = spirv!("zbuffer_raster_small");
+/// `shaders/zbuffer/raster_tiles.comp`: 16x16 tiles for large triangles.
+pub const ZBUFFER_RASTER_TILES: &[u8] = spirv!("zbuffer_raster_tiles");
+/// `shaders/zbuffer/resolve.comp`: shading and output.
+pub const ZBUFFER_RESOLVE: &[u8] = spirv!("zbuffer_resolve");
+/// `shaders/test/layout.comp`: writes every field of the shared structs (layout drift test).
+pub const TEST_LAYOUT: &[u8] = spirv!("test_layout");

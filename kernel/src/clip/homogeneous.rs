@@ -81,7 +81,10 @@ pub const MAX_CLIPPED_VERTICES: usize = 9;
 pub fn clip_space_outcode(v: DVec4) -> u8 {
     ClipPlane::ALL
         .into_iter()
-        .filter(|plane| !(plane.distance(v) >= 0.0))
+        .filter(|plane| {
+            let d = plane.distance(v);
+            d < 0.0 || d.is_nan()
+        })
         .fold(0, |code, plane| code | plane.bit())
 }
 
@@ -297,10 +300,9 @@ mod tests {
             3,
             "a point triangle inside stays"
         );
-        assert!(
-            clip_triangle([DVec4::ZERO; 3]).is_empty()
-                || clip_triangle([DVec4::ZERO; 3]).len() <= 3
-        );
+        // The origin (w = 0) meets every plane with equality; a perspective projection never
+        // produces it (its Near plane has z < 0 at w = 0).
+        assert_eq!(clip_triangle([DVec4::ZERO; 3]).len(), 3);
         // Vertices exactly on several planes at once (corners of the volume).
         let corners = [
             DVec4::new(-1.0, -1.0, 0.0, 1.0),
@@ -331,25 +333,30 @@ mod tests {
         ) {
             let divide = |v: DVec4| v.truncate() / v.w;
             let ndc_volume = ClipBox::new(DVec3::new(-1.0, -1.0, 0.0), DVec3::ONE).unwrap();
-            let clip_first: Vec<DVec3> = clip_triangle([a, b, c]).vertices().iter().map(|v| divide(v.position)).collect();
-            let divide_first = sutherland_hodgman_box(&[divide(a), divide(b), divide(c)], &ndc_volume);
+            let clipped = clip_triangle([a, b, c]);
+            let clip_first: Vec<DVec3> =
+                clipped.vertices().iter().map(|v| divide(v.position)).collect();
+            let ndc = [divide(a), divide(b), divide(c)];
+            let divide_first = sutherland_hodgman_box(&ndc, &ndc_volume);
             prop_assert_eq!(clip_first.is_empty(), divide_first.is_empty());
             prop_assert!((area3(&clip_first) - area3(&divide_first)).abs() <= 1e-9);
-            prop_assert!(clip_first.is_empty() || hausdorff(&clip_first, &divide_first) <= 1e-9,
-                "{:?} vs {:?}", clip_first, divide_first);
+            let same = clip_first.is_empty() || hausdorff(&clip_first, &divide_first) <= 1e-9;
+            prop_assert!(same, "{:?} vs {:?}", clip_first, divide_first);
         }
 
         #[test]
         fn triangle_behind_eye_clips_to_nothing(
             (m, _) in camera(), view in prop::collection::vec(vec3(-10.0, 10.0), 3),
-            depths in prop::collection::vec(0.0..10.0f64, 3), raw in prop::collection::vec(any_clip_vertex(), 3),
+            depths in prop::collection::vec(0.0..10.0f64, 3),
+            raw in prop::collection::vec(any_clip_vertex(), 3),
         ) {
             // View-space points at z >= 0 (behind or beside the eye) ...
-            let tri: Vec<DVec4> = view.iter().zip(&depths).map(|(p, &z)| m * DVec4::new(p.x, p.y, z, 1.0)).collect();
-            prop_assert!(clip_triangle([tri[0], tri[1], tri[2]]).is_empty());
+            let project = |i: usize| m * DVec4::new(view[i].x, view[i].y, depths[i], 1.0);
+            prop_assert!(clip_triangle([project(0), project(1), project(2)]).is_empty());
             // ... and any clip-space points with w < 0.
             let negative = |v: DVec4| DVec4::new(v.x, v.y, v.z, -v.w.abs() - 1e-3);
-            prop_assert!(clip_triangle([negative(raw[0]), negative(raw[1]), negative(raw[2])]).is_empty());
+            let tri = [negative(raw[0]), negative(raw[1]), negative(raw[2])];
+            prop_assert!(clip_triangle(tri).is_empty());
         }
 
         #[test]
@@ -361,11 +368,12 @@ mod tests {
             // and 2 near), one behind the eye, one anywhere.
             let z = -near * depth;
             let inside = DVec4::new(u * -z / m.x_axis.x, v * -z / -m.y_axis.y, z, 1.0);
-            let tri = [m * inside, m * DVec4::new(behind.x, behind.y, behind.z.abs() + 0.01, 1.0), m * third.extend(1.0)];
-            let clipped = clip_triangle(tri);
+            let behind = DVec4::new(behind.x, behind.y, behind.z.abs() + 0.01, 1.0);
+            let clipped = clip_triangle([m * inside, m * behind, m * third.extend(1.0)]);
             prop_assert!(clipped.len() >= 3, "{:?}", clipped);
             for v in clipped.vertices() {
-                prop_assert!(v.position.w >= near * (1.0 - 1e-9), "w = {} < near {}", v.position.w, near);
+                let w = v.position.w;
+                prop_assert!(w >= near * (1.0 - 1e-9), "w = {} < near {}", w, near);
             }
         }
 
@@ -377,9 +385,11 @@ mod tests {
             let tol = tolerance(&tri);
             for v in clip_triangle(tri).vertices() {
                 let w = v.barycentric;
-                prop_assert!((w.element_sum() - 1.0).abs() <= 1e-12 && w.min_element() >= -1e-12, "{}", w);
+                let sum_is_one = (w.element_sum() - 1.0).abs() <= 1e-12;
+                prop_assert!(sum_is_one && w.min_element() >= -1e-12, "{}", w);
                 let rebuilt = a * w.x + b * w.y + c * w.z;
-                prop_assert!((rebuilt - v.position).abs().max_element() <= tol, "{} vs {}", rebuilt, v.position);
+                let error = (rebuilt - v.position).abs().max_element();
+                prop_assert!(error <= tol, "{} vs {}", rebuilt, v.position);
             }
         }
 
@@ -387,7 +397,8 @@ mod tests {
         fn triangle_inside_the_volume_is_returned_unchanged(
             p in prop::collection::vec((vec3(-1.0, 1.0), 0.25..4.0f64), 3),
         ) {
-            let lift = |(v, w): (DVec3, f64)| DVec4::new(v.x * w, v.y * w, (v.z * 0.5 + 0.5) * w, w);
+            let lift =
+                |(v, w): (DVec3, f64)| DVec4::new(v.x * w, v.y * w, (v.z * 0.5 + 0.5) * w, w);
             let tri = [lift(p[0]), lift(p[1]), lift(p[2])];
             prop_assume!(tri.iter().all(|&v| clip_space_outcode(v) == 0));
             let clipped = clip_triangle(tri);
@@ -403,10 +414,12 @@ mod tests {
             // Crossing points are computed from the inside end, so reversing the triangle gives
             // the same points bit for bit (reversed), as the GPU twin must.
             let key = |v: &DVec4| v.to_array().map(f64::to_bits);
-            let mut forward: Vec<_> = positions(&clip_triangle([a, b, c])).iter().map(key).collect();
-            let mut backward: Vec<_> = positions(&clip_triangle([c, b, a])).iter().map(key).collect();
-            forward.sort_unstable();
-            backward.sort_unstable();
+            let sorted_bits = |tri: [DVec4; 3]| {
+                let mut bits: Vec<_> = positions(&clip_triangle(tri)).iter().map(key).collect();
+                bits.sort_unstable();
+                bits
+            };
+            let (forward, backward) = (sorted_bits([a, b, c]), sorted_bits([c, b, a]));
             prop_assert_eq!(forward, backward);
         }
     }

@@ -219,8 +219,8 @@ impl ClipBox {
     }
 
     /// The normalising transform of course VII.6.2 for a parallel projection: the map
-    /// `p' = 2 (p - c) / (max - min)` with `c = (min + max) / 2`, i.e. `S * T(-c)`, sending this box
-    /// onto [`ClipBox::CANONICAL_PARALLEL`] (front `zmax` to `+1`, back `zmin` to `-1`).
+    /// `p' = 2 (p - c) / (max - min)` with `c = (min + max) / 2`, i.e. `S * T(-c)`, sending this
+    /// box onto [`ClipBox::CANONICAL_PARALLEL`] (front `zmax` to `+1`, back `zmin` to `-1`).
     /// `None` when an extent is zero.
     #[must_use]
     pub fn normalizing_transform(&self) -> Option<DMat4> {

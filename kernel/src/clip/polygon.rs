@@ -367,25 +367,38 @@ mod tests {
         );
     }
 
+    /// The distance of `p` to the line of the edge `(a, b)`, positive inside.
+    fn unit_edge_distance(a: DVec2, b: DVec2, p: DVec2) -> f64 {
+        edge_distance(a, b, p) / (b - a).length()
+    }
+
     proptest! {
         #[test]
-        fn sutherland_hodgman_output_satisfies_every_plane_rect(w in solid_rect(), subject in star_polygon()) {
+        fn sutherland_hodgman_output_satisfies_every_plane_rect(
+            w in solid_rect(), subject in star_polygon(),
+        ) {
             for p in sutherland_hodgman_rect(&subject, &w) {
-                prop_assert!(rect_distances(&w, p).iter().all(|&d| d >= 0.0), "{} outside {:?}", p, w);
+                let inside = rect_distances(&w, p).iter().all(|&d| d >= 0.0);
+                prop_assert!(inside, "{} outside {:?}", p, w);
             }
         }
 
         #[test]
-        fn sutherland_hodgman_output_satisfies_every_plane_convex(w in convex_window(), subject in star_polygon()) {
+        fn sutherland_hodgman_output_satisfies_every_plane_convex(
+            w in convex_window(), subject in star_polygon(),
+        ) {
             for p in sutherland_hodgman_convex(&subject, &w) {
                 for (a, b) in w.edges() {
-                    prop_assert!(edge_distance(a, b, p) / (b - a).length() >= -1e-12, "{} outside {} {}", p, a, b);
+                    let d = unit_edge_distance(a, b, p);
+                    prop_assert!(d >= -1e-12, "{} outside {} {} by {}", p, a, b, d);
                 }
             }
         }
 
         #[test]
-        fn sutherland_hodgman_output_satisfies_every_plane_box(b in clip_box(), (subject, _) in planar_polygon()) {
+        fn sutherland_hodgman_output_satisfies_every_plane_box(
+            b in clip_box(), (subject, _) in planar_polygon(),
+        ) {
             for p in sutherland_hodgman_box(&subject, &b) {
                 prop_assert!(b.contains(p), "{} outside {:?}", p, b);
             }
@@ -400,22 +413,27 @@ mod tests {
             let rect = signed_area(&sutherland_hodgman_rect(&subject, &w));
             let convex = signed_area(&sutherland_hodgman_convex(&subject, &cw));
             prop_assert!(rect >= -1e-12 && rect <= area + 1e-12, "rect {} of {}", rect, area);
-            prop_assert!(convex >= -1e-12 && convex <= area + 1e-12, "convex {} of {}", convex, area);
+            let kept = convex >= -1e-12 && convex <= area + 1e-12;
+            prop_assert!(kept, "convex {} of {}", convex, area);
             let in_box = area3(&sutherland_hodgman_box(&planar, &b));
             prop_assert!(in_box <= planar_area + 1e-12, "box {} of {}", in_box, planar_area);
         }
 
         #[test]
         fn sutherland_hodgman_keeps_area_when_fully_inside(
-            w in solid_rect(), cw in convex_window(), subject in star_polygon(), (planar, _) in planar_polygon(),
+            w in solid_rect(), cw in convex_window(), subject in star_polygon(),
+            (planar, _) in planar_polygon(),
         ) {
             let inside = squeeze_into(&subject, w.min(), w.max());
             prop_assert_eq!(&sutherland_hodgman_rect(&inside, &w), &inside);
             // The window contains the disc around the origin of radius its smallest edge
             // distance, and that disc the square of half its radius.
-            let inradius = cw.edges().map(|(a, b)| edge_distance(a, b, DVec2::ZERO) / (b - a).length())
+            let inradius = cw
+                .edges()
+                .map(|(a, b)| unit_edge_distance(a, b, DVec2::ZERO))
                 .fold(f64::INFINITY, f64::min);
-            let inside_convex = squeeze_into(&subject, DVec2::splat(-0.5 * inradius), DVec2::splat(0.5 * inradius));
+            let half = DVec2::splat(0.5 * inradius);
+            let inside_convex = squeeze_into(&subject, -half, half);
             prop_assert_eq!(&sutherland_hodgman_convex(&inside_convex, &cw), &inside_convex);
             let b = ClipBox::new(DVec3::new(-1.0, -2.0, -3.0), DVec3::new(2.0, 1.0, 0.5)).unwrap();
             let inside_box = squeeze_into(&planar, b.min(), b.max());
@@ -423,18 +441,26 @@ mod tests {
         }
 
         #[test]
-        fn sutherland_hodgman_convex_clip_matches_rectangle_clip(w in solid_rect(), convex in convex_polygon(), star in star_polygon()) {
+        fn sutherland_hodgman_convex_clip_matches_rectangle_clip(
+            w in solid_rect(), convex in convex_polygon(), star in star_polygon(),
+        ) {
             let window = ConvexWindow::from_rect(&w).unwrap();
-            let (by_rect, by_convex) = (sutherland_hodgman_rect(&convex, &w), sutherland_hodgman_convex(&convex, &window));
+            let by_rect = sutherland_hodgman_rect(&convex, &w);
+            let by_convex = sutherland_hodgman_convex(&convex, &window);
             prop_assert!((signed_area(&by_rect) - signed_area(&by_convex)).abs() <= 1e-12);
             prop_assert_eq!(by_rect.is_empty(), by_convex.is_empty());
-            prop_assert!(by_rect.is_empty() || hausdorff(&by_rect, &by_convex) <= 1e-12, "{:?} vs {:?}", by_rect, by_convex);
-            let (star_rect, star_convex) = (sutherland_hodgman_rect(&star, &w), sutherland_hodgman_convex(&star, &window));
-            prop_assert!((signed_area(&star_rect) - signed_area(&star_convex)).abs() <= 1e-12);
+            let same_vertices = by_rect.is_empty() || hausdorff(&by_rect, &by_convex) <= 1e-12;
+            prop_assert!(same_vertices, "{:?} vs {:?}", by_rect, by_convex);
+            // A concave subject may get different degenerate edges; its area must still agree.
+            let star_rect = signed_area(&sutherland_hodgman_rect(&star, &w));
+            let star_convex = signed_area(&sutherland_hodgman_convex(&star, &window));
+            prop_assert!((star_rect - star_convex).abs() <= 1e-12);
         }
 
         #[test]
-        fn sutherland_hodgman_area_is_additive_over_split_windows(w in solid_rect(), cut in 0.0..1.0f64, subject in star_polygon()) {
+        fn sutherland_hodgman_area_is_additive_over_split_windows(
+            w in solid_rect(), cut in 0.0..1.0f64, subject in star_polygon(),
+        ) {
             let x = w.min().x + cut * (w.max().x - w.min().x);
             let left = ClipRect::new(w.min(), DVec2::new(x, w.max().y)).unwrap();
             let right = ClipRect::new(DVec2::new(x, w.min().y), w.max()).unwrap();
@@ -443,12 +469,16 @@ mod tests {
         }
 
         #[test]
-        fn clockwise_convex_window_clips_like_counter_clockwise(w in convex_window(), subject in convex_polygon()) {
+        fn clockwise_convex_window_clips_like_counter_clockwise(
+            w in convex_window(), subject in convex_polygon(),
+        ) {
             let reversed: Vec<DVec2> = w.vertices().iter().rev().copied().collect();
             let cw = ConvexWindow::new(&reversed).unwrap();
-            let (a, b) = (sutherland_hodgman_convex(&subject, &w), sutherland_hodgman_convex(&subject, &cw));
+            let a = sutherland_hodgman_convex(&subject, &w);
+            let b = sutherland_hodgman_convex(&subject, &cw);
             prop_assert!((signed_area(&a) - signed_area(&b)).abs() <= 1e-12);
-            prop_assert!(a.is_empty() == b.is_empty() && (a.is_empty() || hausdorff(&a, &b) <= 1e-12));
+            prop_assert_eq!(a.is_empty(), b.is_empty());
+            prop_assert!(a.is_empty() || hausdorff(&a, &b) <= 1e-12);
             // A clockwise subject is clipped too; its area keeps its (negative) sign.
             let subject_cw: Vec<DVec2> = subject.iter().rev().copied().collect();
             let c = sutherland_hodgman_convex(&subject_cw, &w);

@@ -9,7 +9,7 @@
 //! behind the eye (adding left and right gives `-2 z tan >= 0`); the course has no front or back
 //! plane ("the volume extends to infinity"), we allow optional `near` and `far` distances.
 
-use super::{towards, ClipBox, Outcode, Outcode3};
+use super::{towards, Outcode, Outcode3};
 use glam::{DMat4, DVec3, DVec4};
 use std::f64::consts::PI;
 
@@ -226,7 +226,7 @@ pub fn cohen_sutherland_pyramid(
 
 /// The homogeneous map from the normalised perspective volume
 /// `canonical_perspective(near)` onto the normalised parallel volume
-/// [`ClipBox::CANONICAL_PARALLEL`] (course VII.6.2; Foley et al.'s `M`, adapted to our cube
+/// [`super::ClipBox::CANONICAL_PARALLEL`] (course VII.6.2; Foley et al.'s `M`, adapted to our cube
 /// `[-1, 1]^3`). For `0 < near < 1`, with `a = (1 + near)/(1 - near)`, `b = 2 near/(1 - near)`:
 ///
 /// ```text
@@ -256,8 +256,8 @@ pub fn perspective_to_parallel(near: f64) -> Option<DMat4> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::clip::cohen_sutherland_3d;
     use crate::clip::test_support::{distance, distance_to_segment, parameter_on};
+    use crate::clip::{cohen_sutherland_3d, ClipBox};
     use proptest::prelude::*;
 
     fn pyramid() -> impl Strategy<Value = ViewPyramid> {
@@ -399,11 +399,14 @@ mod tests {
 
     proptest! {
         #[test]
-        fn pyramid_clip_output_inside_pyramid(py in pyramid(), p in view_point(3.0), q in view_point(3.0)) {
+        fn pyramid_clip_output_inside_pyramid(
+            py in pyramid(), p in view_point(3.0), q in view_point(3.0),
+        ) {
             let samples = (0..=64).map(|i| f64::from(i) / 64.0);
             let Some((a, b)) = cohen_sutherland_pyramid(p, q, &py) else {
                 for t in samples {
-                    prop_assert!(margin(&py, towards(p, q, t)) < 1e-9, "lost a visible point at t={}", t);
+                    let m = margin(&py, towards(p, q, t));
+                    prop_assert!(m < 1e-9, "rejected, but t={} is inside by {}", t, m);
                 }
                 return Ok(());
             };
@@ -412,13 +415,15 @@ mod tests {
                 let m = margin(&py, x);
                 prop_assert!(m >= -tol, "{} outside by {}", x, m);
                 prop_assert!(distance_to_segment(p, q, x) <= tol, "{} off the segment", x);
-                prop_assert!(m <= tol || distance(x, end) <= tol, "{} neither an end nor on a plane", x);
+                let on_plane_or_end = m <= tol || distance(x, end) <= tol;
+                prop_assert!(on_plane_or_end, "{} neither an end nor on a plane", x);
             }
             let (ta, tb) = (parameter_on(p, q, a), parameter_on(p, q, b));
             prop_assert!(ta <= tb + 1e-9);
             for t in samples {
                 if margin(&py, towards(p, q, t)) > 1e-9 {
-                    prop_assert!(ta - 1e-9 <= t && t <= tb + 1e-9, "lost t={} (kept [{}, {}])", t, ta, tb);
+                    let kept = ta - 1e-9 <= t && t <= tb + 1e-9;
+                    prop_assert!(kept, "lost t={} (kept [{}, {}])", t, ta, tb);
                 }
             }
         }
@@ -427,22 +432,28 @@ mod tests {
         fn pyramid_clip_agrees_with_clipping_in_normalised_coordinates(
             py in truncated_pyramid(), p in view_point(-0.05), q in view_point(-0.05),
         ) {
-            let m = perspective_to_parallel(py.near() / py.far()).unwrap() * py.normalizing_transform().unwrap();
+            let to_parallel = perspective_to_parallel(py.near() / py.far()).unwrap();
+            let m = to_parallel * py.normalizing_transform().unwrap();
             let back = m.inverse();
+            let cube = ClipBox::CANONICAL_PARALLEL;
             let direct = cohen_sutherland_pyramid(p, q, &py);
-            let via_cube = cohen_sutherland_3d(m.project_point3(p), m.project_point3(q), &ClipBox::CANONICAL_PARALLEL)
+            let via_cube = cohen_sutherland_3d(m.project_point3(p), m.project_point3(q), &cube)
                 .map(|(a, b)| (back.project_point3(a), back.project_point3(b)));
             let tol = 1e-7 * (1.0 + p.abs().max(q.abs()).max_element());
             match (direct, via_cube) {
                 (None, None) => {}
-                (Some((a, b)), Some((c, d))) => prop_assert!(distance(a, c) <= tol && distance(b, d) <= tol,
-                    "direct {:?} vs normalised {:?}", direct, via_cube),
+                (Some((a, b)), Some((c, d))) => {
+                    let close = distance(a, c) <= tol && distance(b, d) <= tol;
+                    prop_assert!(close, "direct {:?} vs normalised {:?}", direct, via_cube);
+                }
                 _ => prop_assert!(false, "accept/reject differ: {:?} vs {:?}", direct, via_cube),
             }
         }
 
         #[test]
-        fn normalizing_transform_maps_pyramid_to_the_canonical_volume(py in truncated_pyramid(), p in view_point(3.0)) {
+        fn normalizing_transform_maps_pyramid_to_the_canonical_volume(
+            py in truncated_pyramid(), p in view_point(3.0),
+        ) {
             let n = py.normalizing_transform().unwrap();
             let canonical = ViewPyramid::canonical_perspective(py.near() / py.far()).unwrap();
             let image = n.transform_point3(p);
@@ -450,12 +461,15 @@ mod tests {
                 prop_assert_eq!(py.contains(p), canonical.contains(image));
             }
             // The far corners land on the canonical corners (+-1, +-1, -1).
-            let corner = DVec3::new(py.far() * py.tan_half_x(), -py.far() * py.tan_half_y(), -py.far());
-            prop_assert!(n.transform_point3(corner).abs_diff_eq(DVec3::new(1.0, -1.0, -1.0), 1e-12));
-            // And inside the canonical volume iff its image under perspective_to_parallel is in the cube.
+            let (far, tx, ty) = (py.far(), py.tan_half_x(), py.tan_half_y());
+            let corner = n.transform_point3(DVec3::new(far * tx, -far * ty, -far));
+            prop_assert!(corner.abs_diff_eq(DVec3::new(1.0, -1.0, -1.0), 1e-12));
+            // A point is in the canonical volume iff its perspective_to_parallel image is in
+            // the cube.
             let m = perspective_to_parallel(canonical.near()).unwrap();
             if image.z < 0.0 && margin(&canonical, image).abs() > 1e-9 {
-                prop_assert_eq!(canonical.contains(image), ClipBox::CANONICAL_PARALLEL.contains(m.project_point3(image)));
+                let in_cube = ClipBox::CANONICAL_PARALLEL.contains(m.project_point3(image));
+                prop_assert_eq!(canonical.contains(image), in_cube);
             }
         }
     }

@@ -73,7 +73,7 @@ fn cohen_sutherland_axes<P: AxisPoint>(p: P, q: P, min: P, max: P) -> Option<(P,
         let end = usize::from(codes[0] == 0);
         let rank = codes[end].trailing_zeros() as usize;
         let axis = rank / 2;
-        let bound = if rank % 2 == 0 { min[axis] } else { max[axis] };
+        let bound = if rank % 2 == 1 { max[axis] } else { min[axis] };
         let hit = line_meets_plane(p, q, axis, bound);
         let (lo, hi) = (ends[0].min_per_axis(ends[1]), ends[0].max_per_axis(ends[1]));
         ends[end] = hit.max_per_axis(lo).min_per_axis(hi);
@@ -244,24 +244,32 @@ mod tests {
 
     proptest! {
         #[test]
-        fn cohen_sutherland_agrees_with_liang_barsky_2d(w in clip_rect(), p in point2(), q in point2()) {
+        fn cohen_sutherland_agrees_with_liang_barsky_2d(
+            w in clip_rect(), p in point2(), q in point2(),
+        ) {
             assert_same_clip(cohen_sutherland(p, q, &w), liang_barsky(p, q, &w))?;
         }
 
         #[test]
-        fn cohen_sutherland_agrees_with_liang_barsky_3d(b in clip_box(), p in point3(), q in point3()) {
+        fn cohen_sutherland_agrees_with_liang_barsky_3d(
+            b in clip_box(), p in point3(), q in point3(),
+        ) {
             assert_same_clip(cohen_sutherland_3d(p, q, &b), liang_barsky_3d(p, q, &b))?;
         }
 
         #[test]
-        fn clipped_segment_lies_inside_window_and_on_original(w in clip_rect(), p in point2(), q in point2()) {
+        fn clipped_segment_lies_inside_window_and_on_original(
+            w in clip_rect(), p in point2(), q in point2(),
+        ) {
             for (name, clip) in CLIPPERS_2D {
                 check_clip(name, (p, q), (w.min(), w.max()), clip(p, q, &w))?;
             }
         }
 
         #[test]
-        fn clipped_segment_lies_inside_volume_and_on_original(b in clip_box(), p in point3(), q in point3()) {
+        fn clipped_segment_lies_inside_volume_and_on_original(
+            b in clip_box(), p in point3(), q in point3(),
+        ) {
             for (name, clip) in CLIPPERS_3D {
                 check_clip(name, (p, q), (b.min(), b.max()), clip(p, q, &b))?;
             }
@@ -282,16 +290,21 @@ mod tests {
             let (p, q) = (base - d * before, base + d * after);
             let (cs, lb) = (cohen_sutherland(p, q, &w), liang_barsky(p, q, &w));
             match (cs, lb) {
-                (Some((a, b)), Some((e, f))) => prop_assert!(distance(a, e) <= 1e-9 && distance(b, f) <= 1e-9),
+                (Some((a, b)), Some((e, f))) => {
+                    prop_assert!(distance(a, e) <= 1e-9 && distance(b, f) <= 1e-9);
+                }
                 (Some((a, b)), None) | (None, Some((a, b))) => {
-                    prop_assert!(distance(a, b) < 1e-14 && distance(a, c) < 1e-14, "{:?} vs {:?}", cs, lb);
+                    let corner_point = distance(a, b) < 1e-14 && distance(a, c) < 1e-14;
+                    prop_assert!(corner_point, "{:?} vs {:?}", cs, lb);
                 }
                 (None, None) => {}
             }
         }
 
         #[test]
-        fn segment_clipping_is_idempotent(w in clip_rect(), b in clip_box(), p in point3(), q in point3()) {
+        fn segment_clipping_is_idempotent(
+            w in clip_rect(), b in clip_box(), p in point3(), q in point3(),
+        ) {
             for (name, clip) in CLIPPERS_2D {
                 if let Some((a0, a1)) = clip(p.truncate(), q.truncate(), &w) {
                     prop_assert_eq!(clip(a0, a1, &w), Some((a0, a1)), "{}", name);

@@ -3,6 +3,10 @@
 //! front of the near plane, behind the far plane or outside the guard band `|x|, |y| <= G w`
 //! is clipped by Sutherland-Hodgman (course VII.5) against those six planes in homogeneous
 //! coordinates and emitted as a fan; the rest pass through unchanged.
+//!
+//! This is the f32 mirror of the shader, with a guard band and no attribute weights (the
+//! resolve stage recomputes barycentrics from the scene triangle). The general f64 clipper
+//! with barycentric weights against the exact frustum is `crate::clip::clip_triangle`.
 
 use super::layout::SubTri;
 
@@ -54,7 +58,8 @@ fn clip_against(poly: &[[f32; 4]; MAX_POLYGON], n: usize, plane: usize, guard: f
             out[m] = a;
             m += 1;
         }
-        if (da >= 0.0) != (db >= 0.0) && m < MAX_POLYGON {
+        // Only a strict crossing makes a new vertex: a vertex exactly on the plane is kept once.
+        if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0)) && m < MAX_POLYGON {
             out[m] = if da >= 0.0 { lerp(a, b, da / (da - db)) } else { lerp(b, a, db / (db - da)) };
             m += 1;
         }

@@ -1,0 +1,105 @@
+//! Structures shared with the ray-tracing shaders, declared twice and tied together (STYLE):
+//! each `#[repr(C)]` struct here matches the GLSL struct of the same name in
+//! `shaders/common/raytrace.glsl` under std430 rules. The sizes are tested below;
+//! `tests/tests/gpu_raytrace.rs` checks every field end to end (GPU results equal the CPU's).
+
+use crate::raster::layout::Mat4Columns;
+use bytemuck::{Pod, Zeroable};
+
+/// A triangle in BVH leaf order (GLSL `RtTriangle`, 48 bytes): world-space vertices and the
+/// scene triangle index.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RtTriangle {
+    /// Vertex 0.
+    pub v0: [f32; 3],
+    /// Scene triangle index.
+    pub tri: u32,
+    /// Vertex 1.
+    pub v1: [f32; 3],
+    /// Padding.
+    pub pad0: u32,
+    /// Vertex 2.
+    pub v2: [f32; 3],
+    /// Padding.
+    pub pad1: u32,
+}
+
+/// The ray-tracing part of a material (GLSL `RtMaterial`, 16 bytes), parallel to
+/// `raster::layout::GpuMaterial` (same index).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct RtMaterial {
+    /// Mirror reflectivity kr in [0, 1].
+    pub reflectivity: f32,
+    /// Transparency kt in [0, 1], with kr + kt <= 1.
+    pub transparency: f32,
+    /// Index of refraction (> 0) of the material, the outside being vacuum (1).
+    pub ior: f32,
+    /// Padding.
+    pub pad: u32,
+}
+
+/// Per-frame ray-tracing constants (GLSL `TraceParams`, 80 bytes), beside the z-buffer's
+/// `FrameParams`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TraceParams {
+    /// Inverse of `view_proj` (clip to world), column-major.
+    pub inv_view_proj: Mat4Columns,
+    /// Largest number of reflection/refraction bounces after the primary hit.
+    pub max_depth: u32,
+    /// 1 to cast shadow rays, 0 to light every point by every light.
+    pub shadows: u32,
+    /// Number of BVH nodes.
+    pub node_count: u32,
+    /// Number of triangles.
+    pub triangle_count: u32,
+}
+
+/// A ray `origin + t dir` for `t` in `(t_min, t_max]` (GLSL `Ray`, 32 bytes). `dir` need not
+/// be unit length; `t` is measured in units of `dir`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Ray {
+    /// Origin.
+    pub origin: [f32; 3],
+    /// Exclusive lower bound of `t`.
+    pub t_min: f32,
+    /// Direction.
+    pub dir: [f32; 3],
+    /// Inclusive upper bound of `t` (may be `+inf`).
+    pub t_max: f32,
+}
+
+/// A closest-hit result (GLSL `Hit`, 16 bytes): `t`, the barycentric weights `u`, `v` of
+/// vertices 1 and 2 (vertex 0 has `1 - u - v`), and the scene triangle, [`NO_HIT`] on a miss.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct Hit {
+    /// Ray parameter of the hit (`t_max` of the ray on a miss).
+    pub t: f32,
+    /// Weight of vertex 1.
+    pub u: f32,
+    /// Weight of vertex 2.
+    pub v: f32,
+    /// Scene triangle index or [`NO_HIT`].
+    pub tri: u32,
+}
+
+/// `Hit::tri` of a miss.
+pub const NO_HIT: u32 = u32::MAX;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_follow_std430() {
+        assert_eq!(std::mem::size_of::<RtTriangle>(), 48);
+        assert_eq!(std::mem::size_of::<RtMaterial>(), 16);
+        assert_eq!(std::mem::size_of::<TraceParams>(), 80);
+        assert_eq!(std::mem::size_of::<Ray>(), 32);
+        assert_eq!(std::mem::size_of::<Hit>(), 16);
+    }
+}

@@ -1,0 +1,294 @@
+#version 460
+// Whitted ray tracing, one invocation per pixel (DESIGN §4; course VIII.4.4, IX.7.2): the
+// primary ray through the pixel centre, one shadow ray per contributing light, mirror
+// reflection and Snell refraction weighted by the exact Fresnel reflectance, followed with an
+// explicit depth-first stack. The rules and the combination formula are documented in the CPU
+// twin: imsynth_kernel::trace::whitted (same names, same operations in the same order).
+#include "zbuffer.glsl"
+#include "transform.glsl"
+#define RT_NODES_BINDING 2
+#define RT_TRIS_BINDING 3
+#include "raytrace.glsl"
+
+layout(local_size_x = 8, local_size_y = 8) in;
+
+layout(std430, binding = 0) readonly buffer Frame { FrameParams scene_frame; };
+layout(std430, binding = 1) readonly buffer Params { TraceParams params; };
+layout(std430, binding = 4) readonly buffer Positions { float positions[]; };
+layout(std430, binding = 5) readonly buffer Normals { float normals[]; };
+layout(std430, binding = 6) readonly buffer Uvs { float uvs[]; };
+layout(std430, binding = 7) readonly buffer Indices { uint indices[]; };
+layout(std430, binding = 8) readonly buffer Tris { TriInfo tris[]; };
+layout(std430, binding = 9) readonly buffer Materials { GpuMaterial materials[]; };
+layout(std430, binding = 10) readonly buffer RtMaterials { RtMaterial rt_materials[]; };
+layout(std430, binding = 11) readonly buffer Lights { GpuLight scene_lights[]; };
+layout(std430, binding = 12) readonly buffer Texels { vec4 texels[]; };
+layout(std430, binding = 13) writeonly buffer OutColor { vec4 out_color[]; };
+layout(std430, binding = 14) writeonly buffer OutNormalDepth { vec4 out_normal_depth[]; };
+layout(std430, binding = 15) writeonly buffer OutIds { uvec2 out_ids[]; };
+
+// shade.glsl's illuminate() lights with `frame.ambient` and `lights[0 .. frame.light_count]`.
+// These private copies let it evaluate the ambient term alone (no light) and one light at a
+// time (ambient zero), exactly as the CPU twin calls it with an empty or one-light slice, so
+// occluded lights can be left out of the sum.
+FrameParams frame;
+GpuLight lights[1];
+
+#include "shade.glsl"
+
+const uint MAX_TRACE_DEPTH = 8u;
+const uint RAY_STACK = MAX_TRACE_DEPTH + 1u;
+
+Lighting ambient_term(GpuMaterial m) {
+    frame.ambient = scene_frame.ambient;
+    frame.light_count = 0u;
+    return illuminate(m, vec3(0.0), vec3(0.0), vec3(0.0));
+}
+
+Lighting light_term(uint k, GpuMaterial m, vec3 q, vec3 n, vec3 v) {
+    frame.ambient = vec4(0.0);
+    frame.light_count = 1u;
+    lights[0] = scene_lights[k];
+    return illuminate(m, q, n, v);
+}
+
+bool is_zero(Lighting l) {
+    return all(equal(l.diffuse, vec3(0.0))) && all(equal(l.specular, vec3(0.0)));
+}
+
+void add(inout Lighting a, Lighting c) {
+    a.diffuse += c.diffuse;
+    a.specular += c.specular;
+}
+
+Ray camera_ray(uint x, uint y) {
+    precise float px = (float(x) + 0.5) * (2.0 / float(scene_frame.width)) - 1.0;
+    precise float py = (float(y) + 0.5) * (2.0 / float(scene_frame.height)) - 1.0;
+    vec4 near_p = mat_mul(params.inv_view_proj, vec4(px, py, 0.0, 1.0));
+    vec4 far_p = mat_mul(params.inv_view_proj, vec4(px, py, 1.0, 1.0));
+    precise vec3 o = near_p.xyz / near_p.w;
+    precise vec3 f = far_p.xyz / far_p.w;
+    precise vec3 d = f - o;
+    return Ray(o, 0.0, d, 1.0);
+}
+
+vec3 offset_ray(vec3 p, vec3 n) {
+    const float ORIGIN = 1.0 / 32.0;
+    const float FLOAT_SCALE = 1.0 / 65536.0;
+    const float INT_SCALE = 256.0;
+    precise vec3 scaled = INT_SCALE * n;
+    ivec3 of_i = ivec3(scaled);
+    ivec3 bits = floatBitsToInt(p);
+    vec3 p_i = intBitsToFloat(ivec3(
+        bits.x + (p.x < 0.0 ? -of_i.x : of_i.x),
+        bits.y + (p.y < 0.0 ? -of_i.y : of_i.y),
+        bits.z + (p.z < 0.0 ? -of_i.z : of_i.z)));
+    precise vec3 q = p + FLOAT_SCALE * n;
+    return vec3(abs(p.x) < ORIGIN ? q.x : p_i.x, abs(p.y) < ORIGIN ? q.y : p_i.y, abs(p.z) < ORIGIN ? q.z : p_i.z);
+}
+
+Ray spawn_ray(vec3 p, vec3 face, vec3 dir, float t_max) {
+    vec3 side = dot(face, dir) >= 0.0 ? face : -face;
+    return Ray(offset_ray(p, side), 0.0, dir, t_max);
+}
+
+Ray shadow_ray(vec3 p, vec3 face, GpuLight light) {
+    if (light.kind == LIGHT_DIRECTIONAL) {
+        return spawn_ray(p, face, -light.direction.xyz, infinity());
+    }
+    precise vec3 to_light = light.position.xyz - p;
+    vec3 side = dot(face, to_light) >= 0.0 ? face : -face;
+    vec3 o = offset_ray(p, side);
+    precise vec3 d = light.position.xyz - o;
+    return Ray(o, 0.0, d, 1.0);
+}
+
+bool visible(vec3 p, vec3 face, uint k) {
+    return params.shadows == 0u || !occluded(shadow_ray(p, face, scene_lights[k]));
+}
+
+Lighting lighting_at(GpuMaterial m, vec3 q, vec3 n, vec3 v, vec3 p, vec3 face) {
+    Lighting acc = ambient_term(m);
+    for (uint k = 0u; k < scene_frame.light_count; ++k) {
+        Lighting c = light_term(k, m, q, n, v);
+        if (!is_zero(c) && visible(p, face, k)) {
+            add(acc, c);
+        }
+    }
+    return acc;
+}
+
+vec3 vec3_at(uint i) { return vec3(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]); }
+vec3 normal_at(uint i) { return vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]); }
+vec2 uv_at(uint i) { return vec2(uvs[2 * i], uvs[2 * i + 1]); }
+
+struct Surface {
+    vec3 p;
+    vec3 normal;
+    vec3 face;
+    vec3 local;
+};
+
+vec3 view_at(bool primary, vec3 d, vec3 q) {
+    return primary ? view_vector(scene_frame.eye, q) : -d;
+}
+
+Surface shade_surface(Hit hit, vec3 d, bool primary) {
+    uint t = hit.tri;
+    uvec3 idx = uvec3(indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]);
+    precise float b0 = 1.0 - hit.u - hit.v;
+    vec3 b = vec3(b0, hit.u, hit.v);
+    vec3 pos0 = vec3_at(idx.x), pos1 = vec3_at(idx.y), pos2 = vec3_at(idx.z);
+    vec3 n0 = normal_at(idx.x), n1 = normal_at(idx.y), n2 = normal_at(idx.z);
+    TriInfo info = tris[t];
+    GpuMaterial material = materials[info.material];
+    vec3 p = pos0 * b.x + pos1 * b.y + pos2 * b.z;
+    vec3 face = info.face_normal.xyz;
+    float s = dot(face, view_at(primary, d, p)) < 0.0 ? -1.0 : 1.0;
+    vec3 smooth_n = normalize_or_zero(n0 * b.x + n1 * b.y + n2 * b.z);
+    smooth_n = (smooth_n == vec3(0.0) ? face : smooth_n) * s;
+    Lighting lit;
+    vec3 normal;
+    if (info.shading == 0u) {
+        vec3 face_mid = (pos0 + pos1 + pos2) * (1.0 / 3.0);
+        normal = face * s;
+        lit = lighting_at(material, face_mid, normal, view_at(primary, d, face_mid), p, face);
+    } else if (info.shading == 1u) {
+        vec3 vn0 = (n0 == vec3(0.0) ? face : n0) * s;
+        vec3 vn1 = (n1 == vec3(0.0) ? face : n1) * s;
+        vec3 vn2 = (n2 == vec3(0.0) ? face : n2) * s;
+        Lighting l0 = ambient_term(material);
+        Lighting l1 = l0;
+        Lighting l2 = l0;
+        for (uint k = 0u; k < scene_frame.light_count; ++k) {
+            Lighting c0 = light_term(k, material, pos0, vn0, view_at(primary, d, pos0));
+            Lighting c1 = light_term(k, material, pos1, vn1, view_at(primary, d, pos1));
+            Lighting c2 = light_term(k, material, pos2, vn2, view_at(primary, d, pos2));
+            if (!(is_zero(c0) && is_zero(c1) && is_zero(c2)) && visible(p, face, k)) {
+                add(l0, c0);
+                add(l1, c1);
+                add(l2, c2);
+            }
+        }
+        lit.diffuse = l0.diffuse * b.x + l1.diffuse * b.y + l2.diffuse * b.z;
+        lit.specular = l0.specular * b.x + l1.specular * b.y + l2.specular * b.z;
+        normal = smooth_n;
+    } else {
+        normal = smooth_n;
+        lit = lighting_at(material, p, normal, view_at(primary, d, p), p, face);
+    }
+    vec3 base = material.color.xyz;
+    if (material.has_texture != 0u) {
+        vec2 st = uv_at(idx.x) * b.x + uv_at(idx.y) * b.y + uv_at(idx.z) * b.z;
+        base = sample_bilinear(material.tex_offset, material.tex_width, material.tex_height, st.x, st.y);
+    }
+    Surface srf;
+    srf.p = p;
+    srf.normal = normal;
+    srf.face = face;
+    srf.local = base * lit.diffuse + lit.specular;
+    return srf;
+}
+
+// Exact unpolarised Fresnel reflectance; refracted direction in `refracted` unless total
+// internal reflection (then the reflectance is 1 and the result false).
+bool fresnel_refract(vec3 d, vec3 n, float eta, out float fr, out vec3 refracted) {
+    refracted = vec3(0.0);
+    float cos_i = -dot(d, n);
+    precise float sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    if (sin2_t >= 1.0) {
+        fr = 1.0;
+        return false;
+    }
+    float cos_t = sqrt(1.0 - sin2_t);
+    precise float rs = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    precise float rp = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    precise float f = 0.5 * (rs * rs + rp * rp);
+    fr = f;
+    refracted = d * eta + n * (eta * cos_i - cos_t);
+    return true;
+}
+
+void main() {
+    uvec2 pix = gl_GlobalInvocationID.xy;
+    if (pix.x >= scene_frame.width || pix.y >= scene_frame.height) {
+        return;
+    }
+    frame = scene_frame;
+    uint i = pix.y * scene_frame.width + pix.x;
+    Ray ray0 = camera_ray(pix.x, pix.y);
+    Hit hit0 = closest_hit(ray0, scene_frame.cull_backfaces != 0u);
+    if (hit0.tri == NO_HIT) {
+        out_color[i] = scene_frame.background;
+        out_normal_depth[i] = vec4(0.0, 0.0, 0.0, infinity());
+        out_ids[i] = uvec2(0u);
+        return;
+    }
+    vec3 background = scene_frame.background.xyz;
+    Ray stack_ray[RAY_STACK];
+    vec3 stack_weight[RAY_STACK];
+    uint stack_depth[RAY_STACK];
+    stack_ray[0] = ray0;
+    stack_weight[0] = vec3(1.0);
+    stack_depth[0] = 0u;
+    uint sp = 1u;
+    vec3 color = vec3(0.0);
+    bool primary = true;
+    vec4 normal_depth = vec4(0.0);
+    uvec2 ids = uvec2(0u);
+    while (sp > 0u) {
+        sp -= 1u;
+        Ray ray = stack_ray[sp];
+        vec3 weight = stack_weight[sp];
+        uint depth = stack_depth[sp];
+        vec3 d = normalize_or_zero(ray.dir);
+        Hit hit = primary ? hit0 : closest_hit(ray, false);
+        if (hit.tri == NO_HIT) {
+            color += weight * background;
+            continue;
+        }
+        Surface s = shade_surface(hit, d, primary);
+        if (primary) {
+            vec4 view_p = mat_mul(scene_frame.view, vec4(s.p, 1.0));
+            normal_depth = vec4(s.normal, -view_p.z);
+            ids = uvec2(tris[hit.tri].object + 1u, hit.tri + 1u);
+            primary = false;
+        }
+        RtMaterial m = rt_materials[tris[hit.tri].material];
+        float kr = m.reflectivity;
+        float kt = m.transparency;
+        precise float local_w = (1.0 - kr) - kt;
+        color += weight * (s.local * local_w);
+        if (depth >= params.max_depth || (kr <= 0.0 && kt <= 0.0)) {
+            continue;
+        }
+        vec3 n = dot(d, s.normal) < 0.0 ? s.normal : (dot(d, s.face) < 0.0 ? s.face : -s.face);
+        float cos_i = -dot(d, n);
+        vec3 reflected = d + n * (2.0 * cos_i);
+        float fr = 0.0;
+        if (kt > 0.0) {
+            float eta = dot(d, s.face) < 0.0 ? 1.0 / m.ior : m.ior;
+            vec3 refracted;
+            bool through = fresnel_refract(d, n, eta, fr, refracted);
+            if (through) {
+                vec3 w = weight * (kt * (1.0 - fr));
+                if (w != vec3(0.0)) {
+                    stack_ray[sp] = spawn_ray(s.p, s.face, refracted, infinity());
+                    stack_weight[sp] = w;
+                    stack_depth[sp] = depth + 1u;
+                    sp += 1u;
+                }
+            }
+        }
+        vec3 w = weight * (kr + kt * fr);
+        if (w != vec3(0.0)) {
+            stack_ray[sp] = spawn_ray(s.p, s.face, reflected, infinity());
+            stack_weight[sp] = w;
+            stack_depth[sp] = depth + 1u;
+            sp += 1u;
+        }
+    }
+    out_color[i] = vec4(color, 1.0);
+    out_normal_depth[i] = normal_depth;
+    out_ids[i] = ids;
+}

@@ -1,0 +1,307 @@
+//! The compute ray tracer on the GPU (DESIGN §4): `shaders/raytrace/render.comp` traces one
+//! Whitted ray tree per pixel (primary ray, a shadow ray per light, reflection and refraction)
+//! through a BVH built on the CPU by `imsynth_kernel::bvh`; `closest.comp` and `occluded.comp`
+//! answer batches of closest-hit and any-hit ray queries. Each kernel's CPU twin is in
+//! `imsynth_kernel::trace`, and results agree with it (hit triangles exactly, colours within
+//! float rounding).
+
+use crate::{
+    Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, VkError,
+};
+use imsynth_kernel::bvh::{BvhError, BvhStats};
+use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::raster::layout::GpuLight;
+use imsynth_kernel::scene::SceneError;
+use imsynth_kernel::trace::{
+    prepare, Accel, Hit, Ray, TraceError, TraceOptions, TraceScene, MAX_TRACE_DEPTH,
+};
+
+/// Workgroup side of `render.comp` (8 x 8 pixels).
+const PIXEL_GROUP: u32 = 8;
+/// Workgroup size of the ray-query kernels.
+const RAY_GROUP: u32 = 64;
+
+/// Push constants of `closest.comp` and `occluded.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct QueryPush {
+    ray_count: u32,
+    cull: u32,
+}
+
+/// A finished GPU ray-traced render.
+#[derive(Clone, Debug)]
+pub struct Traced {
+    /// The image (the z-buffer's channels).
+    pub framebuffer: Framebuffer,
+    /// Per-dispatch GPU times.
+    pub timings: Vec<DispatchTime>,
+    /// Statistics of the BVH that was traced (build time included).
+    pub bvh: BvhStats,
+}
+
+/// Results of a batch of ray queries and the GPU time of its dispatch.
+#[derive(Clone, Debug)]
+pub struct RayQuery<T> {
+    /// One result per ray, in order.
+    pub results: Vec<T>,
+    /// GPU time of the query dispatch.
+    pub timings: Vec<DispatchTime>,
+}
+
+/// Maps a ray-tracing preparation error onto the crate's error type: bad scene data stays a
+/// scene error, exceeded capacities become [`VkError::Limit`].
+fn trace_error(e: TraceError) -> VkError {
+    match e {
+        TraceError::Scene(s) => VkError::Scene(s),
+        TraceError::Depth { depth, limit } => VkError::Limit {
+            what: "ray depth".into(),
+            value: u64::from(depth),
+            limit: u64::from(limit),
+            limit_name: "MAX_TRACE_DEPTH",
+        },
+        TraceError::Bvh(BvhError::TooManyTriangles { count, limit }) => VkError::Limit {
+            what: "BVH triangles".into(),
+            value: count as u64,
+            limit: limit as u64,
+            limit_name: "bvh::MAX_TRIANGLES",
+        },
+        other => VkError::Scene(SceneError::Value {
+            what: "ray tracing".into(),
+            reason: other.to_string(),
+        }),
+    }
+}
+
+/// The GPU ray tracer: its pipelines, built once and reused.
+pub struct RayTracer<'c> {
+    ctx: &'c Context,
+    render: ComputePipeline<'c>,
+    closest: ComputePipeline<'c>,
+    occluded: ComputePipeline<'c>,
+}
+
+impl<'c> RayTracer<'c> {
+    /// Builds the pipelines.
+    ///
+    /// # Errors
+    /// A failed Vulkan call.
+    pub fn new(ctx: &'c Context) -> Result<Self> {
+        let push = std::mem::size_of::<QueryPush>() as u32;
+        Ok(Self {
+            ctx,
+            render: ComputePipeline::new(ctx, "raytrace.render", spirv!("raytrace_render"), 16, 0)?,
+            closest: ComputePipeline::new(
+                ctx,
+                "raytrace.closest",
+                spirv!("raytrace_closest"),
+                4,
+                push,
+            )?,
+            occluded: ComputePipeline::new(
+                ctx,
+                "raytrace.occluded",
+                spirv!("raytrace_occluded"),
+                4,
+                push,
+            )?,
+        })
+    }
+
+    /// Builds the BVH of `scene` on the CPU and ray traces it.
+    ///
+    /// # Errors
+    /// An invalid scene, material or option, a device limit, a timeout or a failed Vulkan call.
+    pub fn render(
+        &self,
+        scene: &imsynth_kernel::scene::Scene,
+        options: &TraceOptions,
+    ) -> Result<Traced> {
+        let prepared = prepare(scene, options).map_err(trace_error)?;
+        self.render_prepared(&prepared)
+    }
+
+    /// Ray traces an already prepared scene.
+    ///
+    /// # Errors
+    /// A depth over the shader's stack, a device limit, a timeout or a failed Vulkan call.
+    pub fn render_prepared(&self, ts: &TraceScene) -> Result<Traced> {
+        let ctx = self.ctx;
+        if ts.params.max_depth > MAX_TRACE_DEPTH {
+            return Err(trace_error(TraceError::Depth {
+                depth: ts.params.max_depth,
+                limit: MAX_TRACE_DEPTH,
+            }));
+        }
+        let p = &ts.prepared;
+        let f = &p.frame;
+        let lights: &[GpuLight] = if p.lights.is_empty() {
+            &[GpuLight {
+                kind: 0,
+                ..bytemuck::Zeroable::zeroed()
+            }]
+        } else {
+            &p.lights
+        };
+        let frame = Buffer::from_slice(ctx, "raytrace.frame", std::slice::from_ref(f))?;
+        let params = Buffer::from_slice(ctx, "raytrace.params", std::slice::from_ref(&ts.params))?;
+        let nodes = Buffer::from_slice(ctx, "raytrace.nodes", &ts.bvh.nodes)?;
+        let tris_rt = Buffer::from_slice(ctx, "raytrace.rt_tris", &ts.triangles)?;
+        let positions = Buffer::from_slice(ctx, "raytrace.positions", &p.positions)?;
+        let normals = Buffer::from_slice(ctx, "raytrace.normals", &p.normals)?;
+        let uvs = Buffer::from_slice(ctx, "raytrace.uvs", &p.uvs)?;
+        let indices = Buffer::from_slice(ctx, "raytrace.indices", &p.indices)?;
+        let tris = Buffer::from_slice(ctx, "raytrace.tris", &p.tris)?;
+        let materials = Buffer::from_slice(ctx, "raytrace.materials", &p.materials)?;
+        let rt_materials = Buffer::from_slice(ctx, "raytrace.rt_materials", &ts.materials)?;
+        let lights = Buffer::from_slice(ctx, "raytrace.lights", lights)?;
+        let texels = Buffer::from_slice(ctx, "raytrace.texels", &p.texels)?;
+        let pixels = u64::from(f.width) * u64::from(f.height);
+        let color = Buffer::new(
+            ctx,
+            "raytrace.out_color",
+            pixels * 16,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let normal_depth = Buffer::new(
+            ctx,
+            "raytrace.out_normal_depth",
+            pixels * 16,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let ids = Buffer::new(
+            ctx,
+            "raytrace.out_ids",
+            pixels * 8,
+            MemoryLocation::GpuToCpu,
+        )?;
+
+        let mut batch = Batch::new(ctx, "raytrace")?;
+        let groups = [
+            f.width.div_ceil(PIXEL_GROUP),
+            f.height.div_ceil(PIXEL_GROUP),
+            1,
+        ];
+        batch.dispatch(
+            &self.render,
+            &[
+                &frame,
+                &params,
+                &nodes,
+                &tris_rt,
+                &positions,
+                &normals,
+                &uvs,
+                &indices,
+                &tris,
+                &materials,
+                &rt_materials,
+                &lights,
+                &texels,
+                &color,
+                &normal_depth,
+                &ids,
+            ],
+            &[],
+            groups,
+            "raytrace.render",
+        )?;
+        let timings = batch.submit()?;
+        let n = pixels as usize;
+        let colors: Vec<[f32; 4]> = color.read(n)?;
+        let nd: Vec<[f32; 4]> = normal_depth.read(n)?;
+        let id_pairs: Vec<[u32; 2]> = ids.read(n)?;
+        let framebuffer = Framebuffer {
+            width: f.width,
+            height: f.height,
+            color: colors,
+            depth: nd.iter().map(|v| v[3]).collect(),
+            normal: nd.iter().map(|v| [v[0], v[1], v[2]]).collect(),
+            id: id_pairs.iter().map(|v| v[0]).collect(),
+            prim: id_pairs.iter().map(|v| v[1]).collect(),
+        };
+        Ok(Traced {
+            framebuffer,
+            timings,
+            bvh: ts.bvh.stats,
+        })
+    }
+
+    /// Runs one ray-query kernel over `rays` and reads back `T` results.
+    fn query<T: bytemuck::Pod>(
+        &self,
+        pipeline: &ComputePipeline<'_>,
+        accel: &Accel<'_>,
+        rays: &[Ray],
+        cull: bool,
+        label: &str,
+    ) -> Result<RayQuery<T>> {
+        let ctx = self.ctx;
+        let ray_count = u32::try_from(rays.len()).map_err(|_| VkError::Limit {
+            what: format!("{label} rays"),
+            value: rays.len() as u64,
+            limit: u64::from(u32::MAX),
+            limit_name: "u32 ray index",
+        })?;
+        let nodes = Buffer::from_slice(ctx, "raytrace.nodes", accel.nodes)?;
+        let tris = Buffer::from_slice(ctx, "raytrace.rt_tris", accel.triangles)?;
+        let ray_buf = Buffer::from_slice(ctx, "raytrace.rays", rays)?;
+        let out = Buffer::new(
+            ctx,
+            "raytrace.results",
+            (rays.len() * std::mem::size_of::<T>()) as u64,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let push = QueryPush {
+            ray_count,
+            cull: u32::from(cull),
+        };
+        let mut batch = Batch::new(ctx, label)?;
+        batch.dispatch(
+            pipeline,
+            &[&nodes, &tris, &ray_buf, &out],
+            bytemuck::bytes_of(&push),
+            [ray_count.div_ceil(RAY_GROUP), 1, 1],
+            label,
+        )?;
+        let timings = batch.submit()?;
+        Ok(RayQuery {
+            results: out.read(rays.len())?,
+            timings,
+        })
+    }
+
+    /// Closest hits of `rays` (twin of `imsynth_kernel::trace::closest_hit`); back faces are
+    /// skipped when `cull`. `accel.nodes` must not be empty.
+    ///
+    /// # Errors
+    /// An empty BVH, a device limit, a timeout or a failed Vulkan call.
+    pub fn closest_hits(
+        &self,
+        accel: &Accel<'_>,
+        rays: &[Ray],
+        cull: bool,
+    ) -> Result<RayQuery<Hit>> {
+        check_accel(accel)?;
+        self.query(&self.closest, accel, rays, cull, "raytrace.closest")
+    }
+
+    /// Whether anything cuts each of `rays` (twin of `imsynth_kernel::trace::occluded`): 1 or 0.
+    ///
+    /// # Errors
+    /// As [`RayTracer::closest_hits`].
+    pub fn occluded(&self, accel: &Accel<'_>, rays: &[Ray]) -> Result<RayQuery<u32>> {
+        check_accel(accel)?;
+        self.query(&self.occluded, accel, rays, false, "raytrace.occluded")
+    }
+}
+
+fn check_accel(accel: &Accel<'_>) -> Result<()> {
+    if accel.nodes.is_empty() {
+        return Err(VkError::BufferUse {
+            name: "raytrace.nodes".into(),
+            reason: "a BVH has at least its root node".into(),
+        });
+    }
+    Ok(())
+}
