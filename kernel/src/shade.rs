@@ -128,44 +128,57 @@ fn xyz(v: [f32; 4]) -> Vec3 {
     Vec3::new(v[0], v[1], v[2])
 }
 
-/// The course's local illumination model (IX.4-IX.6) at point `p` with unit normal `n` and
-/// unit view vector `v` (towards the viewer):
-/// `I = Ka Ia + sum over lights of att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)`, with
-/// `R = 2 (N.L) N - L`; point and spot lights attenuate by `min(1, 1 / (c + l d + q d^2))`,
-/// spot lights by `cos(a)^exponent` inside the cone and 0 outside it.
+/// The ambient term `Ka Ia` of the course's model (IX.4).
+#[must_use]
+pub fn ambient_term(ambient: Vec3, m: &GpuMaterial) -> Lighting {
+    Lighting { diffuse: ambient * m.ka, specular: Vec3::ZERO }
+}
+
+/// One light's term `att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)` (course IX.5-IX.6) at point
+/// `p` with unit normal `n` and unit view vector `v` (towards the viewer), `R = 2 (N.L) N - L`;
+/// point and spot lights attenuate by `min(1, 1 / (c + l d + q d^2))`, spot lights by
+/// `cos(a)^exponent` inside the cone and 0 outside it. Mirrors `light_term` in
+/// `shaders/common/shade.glsl`.
+#[must_use]
+pub fn light_term(light: &GpuLight, m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) -> Lighting {
+    let none = Lighting::default();
+    let (l, mut att) = if light.kind == light_kind::DIRECTIONAL {
+        (-xyz(light.direction), 1.0)
+    } else {
+        let d = xyz(light.position) - p;
+        let dist = d.length();
+        if dist <= 0.0 {
+            return none;
+        }
+        let [c, lin, q, _] = light.attenuation_cutoff;
+        (d / dist, (1.0 / (c + lin * dist + q * dist * dist)).min(1.0))
+    };
+    if light.kind == light_kind::SPOT {
+        let cos_a = (-l).dot(xyz(light.direction));
+        if cos_a < light.attenuation_cutoff[3] {
+            return none;
+        }
+        att *= cos_a.max(0.0).powf(light.exponent);
+    }
+    let n_dot_l = n.dot(l);
+    if n_dot_l <= 0.0 || !att.is_finite() {
+        return none;
+    }
+    let ip = xyz(light.color) * att;
+    let r = n * (2.0 * n_dot_l) - l;
+    let r_dot_v = r.dot(v).max(0.0);
+    Lighting { diffuse: ip * (m.kd * n_dot_l), specular: ip * (m.ks * r_dot_v.powf(m.shininess)) }
+}
+
+/// The course's local illumination model (IX.4-IX.6):
+/// `I = Ka Ia + sum over lights of att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)`, the sum of
+/// [`ambient_term`] and every [`light_term`].
 #[must_use]
 pub fn illuminate(ambient: Vec3, lights: &[GpuLight], m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) -> Lighting {
-    let mut out = Lighting { diffuse: ambient * m.ka, specular: Vec3::ZERO };
-    for light in lights {
-        let (l, mut att) = if light.kind == light_kind::DIRECTIONAL {
-            (-xyz(light.direction), 1.0)
-        } else {
-            let d = xyz(light.position) - p;
-            let dist = d.length();
-            if dist <= 0.0 {
-                continue;
-            }
-            let [c, lin, q, _] = light.attenuation_cutoff;
-            (d / dist, (1.0 / (c + lin * dist + q * dist * dist)).min(1.0))
-        };
-        if light.kind == light_kind::SPOT {
-            let cos_a = (-l).dot(xyz(light.direction));
-            if cos_a < light.attenuation_cutoff[3] {
-                continue;
-            }
-            att *= cos_a.max(0.0).powf(light.exponent);
-        }
-        let n_dot_l = n.dot(l);
-        if n_dot_l <= 0.0 || !att.is_finite() {
-            continue;
-        }
-        let ip = xyz(light.color) * att;
-        out.diffuse += ip * (m.kd * n_dot_l);
-        let r = n * (2.0 * n_dot_l) - l;
-        let r_dot_v = r.dot(v).max(0.0);
-        out.specular += ip * (m.ks * r_dot_v.powf(m.shininess));
-    }
-    out
+    lights.iter().fold(ambient_term(ambient, m), |acc, light| {
+        let t = light_term(light, m, p, n, v);
+        Lighting { diffuse: acc.diffuse + t.diffuse, specular: acc.specular + t.specular }
+    })
 }
 
 /// Bilinear texture lookup with repeat at `(u, v)`; texel `(i, j)` has its centre at

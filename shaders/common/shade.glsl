@@ -19,42 +19,44 @@ vec3 view_vector(vec4 eye, vec3 p) {
     return eye.w == 0.0 ? eye.xyz : normalize_or_zero(eye.xyz - p);
 }
 
-// The course's model (IX.4-IX.6): I = Ka Ia + sum att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n).
-// Expects the including shader to declare `frame` (FrameParams) and `lights[]` (GpuLight).
-Lighting illuminate(GpuMaterial m, vec3 p, vec3 n, vec3 v) {
+// The ambient term Ka Ia of the course's model (IX.4).
+Lighting ambient_term(GpuMaterial m, vec3 ambient) {
     Lighting out_l;
-    out_l.diffuse = frame.ambient.xyz * m.ka;
+    out_l.diffuse = ambient * m.ka;
     out_l.specular = vec3(0.0);
-    // The bound is read before the loop: GPU-assisted validation instruments buffer reads in
-    // a loop condition into a CFG that Mesa 22.3's SPIR-V parser rejects ("Invalid back or
-    // cross-edge in the CFG").
-    uint light_count = frame.light_count;
-    for (uint k = 0u; k < light_count; ++k) {
-        GpuLight light = lights[k];
-        vec3 l = -light.direction.xyz;
-        float att = 1.0;
-        bool lit = true;
-        if (light.kind != LIGHT_DIRECTIONAL) {
-            vec3 d = light.position.xyz - p;
-            float dist = length(d);
-            vec4 a = light.attenuation_cutoff;
-            lit = dist > 0.0;
-            l = d / dist;
-            att = min(1.0 / (a.x + a.y * dist + a.z * dist * dist), 1.0);
-        }
-        if (lit && light.kind == LIGHT_SPOT) {
-            float cos_a = dot(-l, light.direction.xyz);
-            lit = cos_a >= light.attenuation_cutoff.w;
-            att *= pow(max(cos_a, 0.0), light.exponent);
-        }
-        float n_dot_l = dot(n, l);
-        if (lit && n_dot_l > 0.0 && !isinf(att) && !isnan(att)) {
-            vec3 ip = light.color.xyz * att;
-            out_l.diffuse += ip * (m.kd * n_dot_l);
-            vec3 r = n * (2.0 * n_dot_l) - l;
-            float r_dot_v = max(dot(r, v), 0.0);
-            out_l.specular += ip * (m.ks * pow(r_dot_v, m.shininess));
-        }
+    return out_l;
+}
+
+// One light's term att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n) (IX.5-IX.6), R = 2 (N.L) N - L;
+// point and spot lights attenuate by min(1, 1 / (c + l d + q d^2)), spot lights by
+// cos(a)^exponent inside the cone and 0 outside it.
+Lighting light_term(GpuLight light, GpuMaterial m, vec3 p, vec3 n, vec3 v) {
+    Lighting out_l;
+    out_l.diffuse = vec3(0.0);
+    out_l.specular = vec3(0.0);
+    vec3 l = -light.direction.xyz;
+    float att = 1.0;
+    bool lit = true;
+    if (light.kind != LIGHT_DIRECTIONAL) {
+        vec3 d = light.position.xyz - p;
+        float dist = length(d);
+        vec4 a = light.attenuation_cutoff;
+        lit = dist > 0.0;
+        l = d / dist;
+        att = min(1.0 / (a.x + a.y * dist + a.z * dist * dist), 1.0);
+    }
+    if (lit && light.kind == LIGHT_SPOT) {
+        float cos_a = dot(-l, light.direction.xyz);
+        lit = cos_a >= light.attenuation_cutoff.w;
+        att *= pow(max(cos_a, 0.0), light.exponent);
+    }
+    float n_dot_l = dot(n, l);
+    if (lit && n_dot_l > 0.0 && !isinf(att) && !isnan(att)) {
+        vec3 ip = light.color.xyz * att;
+        out_l.diffuse = ip * (m.kd * n_dot_l);
+        vec3 r = n * (2.0 * n_dot_l) - l;
+        float r_dot_v = max(dot(r, v), 0.0);
+        out_l.specular = ip * (m.ks * pow(r_dot_v, m.shininess));
     }
     return out_l;
 }

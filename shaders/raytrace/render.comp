@@ -27,30 +27,10 @@ layout(std430, binding = 13) writeonly buffer OutColor { vec4 out_color[]; };
 layout(std430, binding = 14) writeonly buffer OutNormalDepth { vec4 out_normal_depth[]; };
 layout(std430, binding = 15) writeonly buffer OutIds { uvec2 out_ids[]; };
 
-// shade.glsl's illuminate() lights with `frame.ambient` and `lights[0 .. frame.light_count]`.
-// These private copies let it evaluate the ambient term alone (no light) and one light at a
-// time (ambient zero), exactly as the CPU twin calls it with an empty or one-light slice, so
-// occluded lights can be left out of the sum.
-FrameParams frame;
-GpuLight lights[1];
-
 #include "shade.glsl"
 
 const uint MAX_TRACE_DEPTH = 8u;
 const uint RAY_STACK = MAX_TRACE_DEPTH + 1u;
-
-Lighting ambient_term(GpuMaterial m) {
-    frame.ambient = scene_frame.ambient;
-    frame.light_count = 0u;
-    return illuminate(m, vec3(0.0), vec3(0.0), vec3(0.0));
-}
-
-Lighting light_term(uint k, GpuMaterial m, vec3 q, vec3 n, vec3 v) {
-    frame.ambient = vec4(0.0);
-    frame.light_count = 1u;
-    lights[0] = scene_lights[k];
-    return illuminate(m, q, n, v);
-}
 
 bool is_zero(Lighting l) {
     return all(equal(l.diffuse, vec3(0.0))) && all(equal(l.specular, vec3(0.0)));
@@ -108,9 +88,9 @@ bool visible(vec3 p, vec3 face, uint k) {
 }
 
 Lighting lighting_at(GpuMaterial m, vec3 q, vec3 n, vec3 v, vec3 p, vec3 face) {
-    Lighting acc = ambient_term(m);
+    Lighting acc = ambient_term(m, scene_frame.ambient.xyz);
     for (uint k = 0u; k < scene_frame.light_count; ++k) {
-        Lighting c = light_term(k, m, q, n, v);
+        Lighting c = light_term(scene_lights[k], m, q, n, v);
         if (!is_zero(c) && visible(p, face, k)) {
             add(acc, c);
         }
@@ -157,13 +137,13 @@ Surface shade_surface(Hit hit, vec3 d, bool primary) {
         vec3 vn0 = (n0 == vec3(0.0) ? face : n0) * s;
         vec3 vn1 = (n1 == vec3(0.0) ? face : n1) * s;
         vec3 vn2 = (n2 == vec3(0.0) ? face : n2) * s;
-        Lighting l0 = ambient_term(material);
+        Lighting l0 = ambient_term(material, scene_frame.ambient.xyz);
         Lighting l1 = l0;
         Lighting l2 = l0;
         for (uint k = 0u; k < scene_frame.light_count; ++k) {
-            Lighting c0 = light_term(k, material, pos0, vn0, view_at(primary, d, pos0));
-            Lighting c1 = light_term(k, material, pos1, vn1, view_at(primary, d, pos1));
-            Lighting c2 = light_term(k, material, pos2, vn2, view_at(primary, d, pos2));
+            Lighting c0 = light_term(scene_lights[k], material, pos0, vn0, view_at(primary, d, pos0));
+            Lighting c1 = light_term(scene_lights[k], material, pos1, vn1, view_at(primary, d, pos1));
+            Lighting c2 = light_term(scene_lights[k], material, pos2, vn2, view_at(primary, d, pos2));
             if (!(is_zero(c0) && is_zero(c1) && is_zero(c2)) && visible(p, face, k)) {
                 add(l0, c0);
                 add(l1, c1);
@@ -214,7 +194,6 @@ void main() {
     if (pix.x >= scene_frame.width || pix.y >= scene_frame.height) {
         return;
     }
-    frame = scene_frame;
     uint i = pix.y * scene_frame.width + pix.x;
     Ray ray0 = camera_ray(pix.x, pix.y);
     Hit hit0 = closest_hit(ray0, scene_frame.cull_backfaces != 0u);

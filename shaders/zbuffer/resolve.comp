@@ -24,6 +24,21 @@ layout(std430, binding = 13) writeonly buffer OutIds { uvec2 out_ids[]; };
 
 #include "shade.glsl"
 
+// The course's model (IX.4-IX.6): I = Ka Ia + sum att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n).
+// The bound is read before the loop: GPU-assisted validation instruments buffer reads in a
+// loop condition into a CFG that Mesa 22.3's SPIR-V parser rejects ("Invalid back or
+// cross-edge in the CFG").
+Lighting illuminate(GpuMaterial m, vec3 p, vec3 n, vec3 v) {
+    Lighting out_l = ambient_term(m, frame.ambient.xyz);
+    uint light_count = frame.light_count;
+    for (uint k = 0u; k < light_count; ++k) {
+        Lighting t = light_term(lights[k], m, p, n, v);
+        out_l.diffuse += t.diffuse;
+        out_l.specular += t.specular;
+    }
+    return out_l;
+}
+
 float det3(vec3 a, vec3 b, vec3 c) {
     precise float cx = b.y * c.z - b.z * c.y;
     precise float cy = b.z * c.x - b.x * c.z;

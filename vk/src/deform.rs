@@ -1,1 +1,195 @@
-//! Being written.
+//! Deformations on the GPU (DESIGN §5): `shaders/deform/apply.comp` deforms vertex positions
+//! and normals in place with a stack of records, twin of
+//! `imsynth_kernel::deform::gpu::deform_vertices`.
+//!
+//! [`DeformStage::record`] adds the stage to a larger [`Batch`] (e.g. before the z-buffer's
+//! vertex stage, on a range of a packed position buffer); [`deform_mesh_gpu`] deforms one mesh
+//! with a stack at a time and reads it back.
+
+use std::ops::Range;
+
+use imsynth_kernel::deform::gpu::{GpuRecord, GpuStack, WORKGROUP};
+use imsynth_kernel::deform::stack::check_mesh;
+use imsynth_kernel::deform::{DeformError, Stack};
+use imsynth_kernel::mesh::Mesh;
+
+use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, VkError};
+
+/// Push constants of `apply.comp` (32 bytes).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct DeformPush {
+    /// First vertex of the range deformed.
+    pub first_vertex: u32,
+    /// Number of vertices.
+    pub vertex_count: u32,
+    /// First record of the stack.
+    pub first_record: u32,
+    /// Number of records.
+    pub record_count: u32,
+    /// Invocations per dispatch row (workgroups along x times 64).
+    pub row_width: u32,
+    /// 1 to deform normals, 0 for positions only.
+    pub has_normals: u32,
+    /// Padding.
+    pub pad: [u32; 2],
+}
+
+/// Failure of a GPU deformation: the stack or mesh, or the Vulkan layer.
+#[derive(Debug, thiserror::Error)]
+pub enum GpuDeformError {
+    /// A bad stack, a bad mesh or a stack the record format cannot hold.
+    #[error(transparent)]
+    Deform(#[from] DeformError),
+    /// A Vulkan failure or a device limit.
+    #[error(transparent)]
+    Vk(#[from] VkError),
+}
+
+/// The uploaded records and data of one or more stacks.
+pub struct DeformInputs<'c> {
+    records: Buffer<'c>,
+    data: Buffer<'c>,
+    /// Bound as the normal buffer when only positions are deformed.
+    placeholder: Buffer<'c>,
+    record_count: u32,
+}
+
+/// The vertices a dispatch deforms: a range of packed `xyz` position (and normal) buffers.
+pub struct DeformTarget<'a, 'c> {
+    /// Positions, three floats per vertex, deformed in place.
+    pub positions: &'a Buffer<'c>,
+    /// Normals in the same layout, deformed in place; `None` for positions only.
+    pub normals: Option<&'a Buffer<'c>>,
+    /// The vertex indices deformed.
+    pub vertices: Range<u32>,
+}
+
+impl<'c> DeformInputs<'c> {
+    /// Uploads `stack` (host-visible buffers; an empty stack gets placeholder buffers).
+    ///
+    /// # Errors
+    /// Allocation or a size over the device limits.
+    pub fn new(ctx: &'c Context, stack: &GpuStack) -> crate::Result<Self> {
+        let records: &[GpuRecord] = if stack.records.is_empty() { &[bytemuck::Zeroable::zeroed()] } else { &stack.records };
+        let data: &[f32] = if stack.data.is_empty() { &[0.0] } else { &stack.data };
+        Ok(Self {
+            records: Buffer::from_slice(ctx, "deform.records", records)?,
+            data: Buffer::from_slice(ctx, "deform.data", data)?,
+            placeholder: Buffer::new(ctx, "deform.no_normals", 4, MemoryLocation::GpuOnly)?,
+            record_count: u32::try_from(stack.records.len()).unwrap_or(u32::MAX),
+        })
+    }
+}
+
+/// The compiled deformation pipeline.
+pub struct DeformStage<'c> {
+    ctx: &'c Context,
+    pipeline: ComputePipeline<'c>,
+}
+
+/// A `u32` count, or the limit error.
+fn count_u32(what: &str, n: usize) -> crate::Result<u32> {
+    u32::try_from(n).map_err(|_| VkError::Limit { what: what.into(), value: n as u64, limit: u64::from(u32::MAX), limit_name: "u32 index" })
+}
+
+impl<'c> DeformStage<'c> {
+    /// Creates the pipeline.
+    ///
+    /// # Errors
+    /// A failed Vulkan call.
+    pub fn new(ctx: &'c Context) -> crate::Result<Self> {
+        let push = u32::try_from(std::mem::size_of::<DeformPush>()).unwrap_or(u32::MAX);
+        Ok(Self { ctx, pipeline: ComputePipeline::new(ctx, "deform.apply", spirv!("deform_apply"), 4, push)? })
+    }
+
+    /// Records the stage: the vertices of `target` deformed in place by records `records` of
+    /// `inputs`, one invocation per vertex (a 2D grid of workgroups when one row would exceed
+    /// `maxComputeWorkGroupCount[0]`).
+    ///
+    /// # Errors
+    /// Records or vertices out of the buffers' range, a dispatch or binding over the device
+    /// limits.
+    pub fn record(&self, batch: &mut Batch<'_>, inputs: &DeformInputs<'_>, records: Range<u32>, target: &DeformTarget<'_, '_>) -> crate::Result<()> {
+        let DeformTarget { positions, normals, vertices } = target;
+        let (normals, vertices) = (*normals, vertices.clone());
+        let misuse = |reason: String| VkError::BufferUse { name: "deform.apply".into(), reason };
+        if records.start > records.end || records.end > inputs.record_count {
+            return Err(misuse(format!("records {records:?} of {}", inputs.record_count)));
+        }
+        let vertex_count = vertices.end.saturating_sub(vertices.start);
+        let needed = 12 * u64::from(vertices.end);
+        if vertices.start > vertices.end || needed > positions.size() || normals.is_some_and(|n| needed > n.size()) {
+            return Err(misuse(format!("vertices {vertices:?} exceed the position or normal buffer")));
+        }
+        let groups = vertex_count.div_ceil(WORKGROUP);
+        let max_x = self.ctx.info().max_compute_work_group_count[0].max(1);
+        let grid = if groups <= max_x { [groups, 1, 1] } else { [max_x, groups.div_ceil(max_x), 1] };
+        let push = DeformPush {
+            first_vertex: vertices.start,
+            vertex_count,
+            first_record: records.start,
+            record_count: records.end - records.start,
+            row_width: grid[0].saturating_mul(WORKGROUP),
+            has_normals: u32::from(normals.is_some()),
+            pad: [0; 2],
+        };
+        let normal_buffer = normals.unwrap_or(&inputs.placeholder);
+        batch.dispatch(&self.pipeline, &[&inputs.records, &inputs.data, positions, normal_buffer], bytemuck::bytes_of(&push), grid, "deform.apply")
+    }
+
+    /// Deforms packed `xyz` `positions` and `normals` (empty: none) with records `records` of
+    /// `stack` and reads them back, with the dispatch's GPU time.
+    ///
+    /// # Errors
+    /// Allocation, limits, timeout or a failed Vulkan call.
+    pub fn run(&self, stack: &GpuStack, records: Range<u32>, positions: &[f32], normals: &[f32]) -> crate::Result<(Vec<f32>, Vec<f32>, Vec<DispatchTime>)> {
+        let ctx = self.ctx;
+        let count = positions.len() / 3;
+        let vertex_count = count_u32("deformed vertex count", count)?;
+        let has_normals = !normals.is_empty() && normals.len() == positions.len();
+        let inputs = DeformInputs::new(ctx, stack)?;
+        let bytes = (12 * count) as u64;
+        let mut position_buffer = Buffer::new(ctx, "deform.positions", bytes, MemoryLocation::GpuToCpu)?;
+        position_buffer.write(bytemuck::cast_slice(&positions[..3 * count]))?;
+        let normal_buffer = if has_normals {
+            let mut b = Buffer::new(ctx, "deform.normals", bytes, MemoryLocation::GpuToCpu)?;
+            b.write(bytemuck::cast_slice(&normals[..3 * count]))?;
+            Some(b)
+        } else {
+            None
+        };
+        let mut batch = Batch::new(ctx, "deform")?;
+        let target = DeformTarget { positions: &position_buffer, normals: normal_buffer.as_ref(), vertices: 0..vertex_count };
+        self.record(&mut batch, &inputs, records, &target)?;
+        let timings = batch.submit()?;
+        let out_positions = position_buffer.read(3 * count)?;
+        let out_normals = match &normal_buffer {
+            Some(b) => b.read(3 * count)?,
+            None => Vec::new(),
+        };
+        Ok((out_positions, out_normals, timings))
+    }
+}
+
+/// The GPU equivalent of `imsynth_kernel::deform::deform_mesh`: `mesh` deformed by `stack`
+/// at master-clock `time` (positions, and normals `normalize(det(J) J^-T n)` when the mesh
+/// has them), with the GPU time of the dispatch. The numbers are rounded to `f32` once and the
+/// result matches `imsynth_kernel::deform::gpu::deform_vertices` to about `1e-6` relative.
+///
+/// # Errors
+/// A bad stack or mesh, a stack the records cannot hold, or a Vulkan failure.
+pub fn deform_mesh_gpu(ctx: &Context, mesh: &Mesh, stack: &Stack, time: f64) -> Result<(Mesh, Vec<DispatchTime>), GpuDeformError> {
+    check_mesh(mesh)?;
+    let gpu = GpuStack::new(&stack.at(time)?)?;
+    let positions: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
+    let normals: Vec<f32> = mesh.normals.iter().flat_map(|n| n.to_array()).collect();
+    let stage = DeformStage::new(ctx)?;
+    let records = 0..count_u32("deformation records", gpu.records.len())?;
+    let (p, n, timings) = stage.run(&gpu, records, &positions, &normals)?;
+    let mut deformed = mesh.clone();
+    for (dst, c) in deformed.positions.iter_mut().chain(deformed.normals.iter_mut()).zip(p.chunks_exact(3).chain(n.chunks_exact(3))) {
+        (dst.x, dst.y, dst.z) = (c[0], c[1], c[2]);
+    }
+    Ok((deformed, timings))
+}

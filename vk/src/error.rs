@@ -75,6 +75,9 @@ pub enum VkError {
     /// The scene is invalid.
     #[error(transparent)]
     Scene(#[from] imsynth_kernel::scene::SceneError),
+    /// The scene cannot be ray traced (materials, camera, BVH capacity, depth).
+    #[error(transparent)]
+    Trace(#[from] imsynth_kernel::trace::TraceError),
     /// Host-side data did not fit the buffer it was meant for.
     #[error("buffer '{name}': {reason}")]
     BufferUse {

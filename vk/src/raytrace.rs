@@ -8,10 +8,9 @@
 use crate::{
     Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, VkError,
 };
-use imsynth_kernel::bvh::{BvhError, BvhStats};
+use imsynth_kernel::bvh::BvhStats;
 use imsynth_kernel::image::Framebuffer;
 use imsynth_kernel::raster::layout::GpuLight;
-use imsynth_kernel::scene::SceneError;
 use imsynth_kernel::trace::{
     prepare, Accel, Hit, Ray, TraceError, TraceOptions, TraceScene, MAX_TRACE_DEPTH,
 };
@@ -47,30 +46,6 @@ pub struct RayQuery<T> {
     pub results: Vec<T>,
     /// GPU time of the query dispatch.
     pub timings: Vec<DispatchTime>,
-}
-
-/// Maps a ray-tracing preparation error onto the crate's error type: bad scene data stays a
-/// scene error, exceeded capacities become [`VkError::Limit`].
-fn trace_error(e: TraceError) -> VkError {
-    match e {
-        TraceError::Scene(s) => VkError::Scene(s),
-        TraceError::Depth { depth, limit } => VkError::Limit {
-            what: "ray depth".into(),
-            value: u64::from(depth),
-            limit: u64::from(limit),
-            limit_name: "MAX_TRACE_DEPTH",
-        },
-        TraceError::Bvh(BvhError::TooManyTriangles { count, limit }) => VkError::Limit {
-            what: "BVH triangles".into(),
-            value: count as u64,
-            limit: limit as u64,
-            limit_name: "bvh::MAX_TRIANGLES",
-        },
-        other => VkError::Scene(SceneError::Value {
-            what: "ray tracing".into(),
-            reason: other.to_string(),
-        }),
-    }
 }
 
 /// The GPU ray tracer: its pipelines, built once and reused.
@@ -117,7 +92,7 @@ impl<'c> RayTracer<'c> {
         scene: &imsynth_kernel::scene::Scene,
         options: &TraceOptions,
     ) -> Result<Traced> {
-        let prepared = prepare(scene, options).map_err(trace_error)?;
+        let prepared = prepare(scene, options)?;
         self.render_prepared(&prepared)
     }
 
@@ -128,7 +103,7 @@ impl<'c> RayTracer<'c> {
     pub fn render_prepared(&self, ts: &TraceScene) -> Result<Traced> {
         let ctx = self.ctx;
         if ts.params.max_depth > MAX_TRACE_DEPTH {
-            return Err(trace_error(TraceError::Depth {
+            return Err(VkError::Trace(TraceError::Depth {
                 depth: ts.params.max_depth,
                 limit: MAX_TRACE_DEPTH,
             }));

@@ -49,7 +49,7 @@ use super::layout::{Hit, Ray, RtMaterial, TraceParams, NO_HIT};
 use crate::raster::layout::{light_kind, FrameParams, GpuLight, GpuMaterial, TriInfo};
 use crate::raster::resolve::view_vector;
 use crate::raster::vertex::mat_mul;
-use crate::shade::{illuminate, sample_bilinear, Lighting};
+use crate::shade::{ambient_term, light_term, sample_bilinear, Lighting};
 use glam::{Vec2, Vec3};
 
 /// Largest `max_depth` (bounces after the primary hit) the fixed stack supports.
@@ -216,9 +216,9 @@ fn lighting_at(
     face: Vec3,
 ) -> Lighting {
     let ambient = xyz(inp.frame.ambient);
-    let mut acc = illuminate(ambient, &[], m, q, n, v);
+    let mut acc = ambient_term(ambient, m);
     for light in inp.lights {
-        let c = illuminate(Vec3::ZERO, std::slice::from_ref(light), m, q, n, v);
+        let c = light_term(light, m, q, n, v);
         if c != Lighting::default() && visible(inp, p, face, light) {
             add(&mut acc, c);
         }
@@ -279,19 +279,9 @@ fn shade_surface(inp: &TraceInputs<'_>, hit: &Hit, d: Vec3, primary: bool) -> Su
         1 => {
             let ambient = xyz(f.ambient);
             let vn = |i: usize| if nrm[i] == Vec3::ZERO { face } else { nrm[i] } * sign;
-            let mut acc =
-                [0, 1, 2].map(|i| illuminate(ambient, &[], material, pos[i], vn(i), view(pos[i])));
+            let mut acc = [0, 1, 2].map(|_| ambient_term(ambient, material));
             for light in inp.lights {
-                let c = [0, 1, 2].map(|i| {
-                    illuminate(
-                        Vec3::ZERO,
-                        std::slice::from_ref(light),
-                        material,
-                        pos[i],
-                        vn(i),
-                        view(pos[i]),
-                    )
-                });
+                let c = [0, 1, 2].map(|i| light_term(light, material, pos[i], vn(i), view(pos[i])));
                 if c.iter().any(|l| *l != Lighting::default()) && visible(inp, p, face, light) {
                     for i in 0..3 {
                         add(&mut acc[i], c[i]);

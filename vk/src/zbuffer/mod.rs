@@ -129,6 +129,21 @@ impl<'c> ZBuffer<'c> {
         let pixels = u64::from(frame.width) * u64::from(frame.height);
         let verts = u64::from(frame.vertex_count);
         let cap = u64::from(frame.sub_capacity);
+        // Every binding is checked before anything is allocated, so an image or mesh too large
+        // for the device is refused at once with the limit it exceeds.
+        for (what, bytes) in [
+            ("visibility buffer (8 bytes per pixel)", pixels * 8),
+            ("colour output (16 bytes per pixel)", pixels * 16),
+            ("normal and depth output (16 bytes per pixel)", pixels * 16),
+            ("clip-space vertices (16 bytes per vertex)", verts * 16),
+            ("sub-triangles (64 bytes each)", cap * 64),
+            ("vertex positions", p.positions.len() as u64 * 4),
+            ("triangle data (32 bytes per triangle)", p.tris.len() as u64 * 32),
+            ("texels", p.texels.len() as u64 * 16),
+        ] {
+            ctx.check_storage_range(what, bytes)?;
+            ctx.check_allocation(what, bytes)?;
+        }
         let inputs = Inputs::upload(ctx, p, frame)?;
         let scratch = if self.keep { MemoryLocation::GpuToCpu } else { MemoryLocation::GpuOnly };
         let clip = Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?;
