@@ -1,1 +1,5 @@
-fn main() {}
+//! The `imsynth` binary: see `imsynth::cli`.
+
+fn main() -> std::process::ExitCode {
+    imsynth::cli::main()
+}

@@ -1,0 +1,473 @@
+//! The `imsynth` command line (DESIGN §8): argument parsing (clap derive), dispatch, and the
+//! one-line error report with its exit code.
+//!
+//! Every failure prints exactly one line, `imsynth: error: <message>`, on stderr and exits with
+//! the code of [`crate::error::ExitStatus`]: 1 a comparison failed (`diff`, `reference
+//! --check`), 2 usage errors (clap's included), 65 bad input data, 69 no Vulkan device or
+//! feature, 70 internal, 74 I/O, 75 GPU timeout or device lost. A panic is caught, reported as
+//! an internal error on that one line (no backtrace) and exits 70.
+
+use std::ffi::OsString;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Mutex;
+
+use clap::error::ErrorKind;
+use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
+use imsynth_kernel::scene::MAX_IMAGE_SIDE;
+use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::trace::{TraceOptions, MAX_TRACE_DEPTH};
+use serde::{Deserialize, Serialize};
+
+use crate::diff::{tolerance_channels, Channel};
+use crate::error::{Error, ExitStatus};
+
+/// Renders scenes with the compute z-buffer or ray tracer (GPU, Vulkan) or their CPU
+/// references; profiles, compares and checks the results.
+#[derive(Debug, Parser)]
+#[command(name = "imsynth", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Render a scene file (or the built-in default scene) to an EXR file.
+    Render(RenderArgs),
+    /// List the Vulkan devices, their drivers and the limits imsynth depends on.
+    Devices,
+    /// Time a GPU kernel per stage (GPU timestamps, warm-up, N runs, median/min/max/spread).
+    Profile(ProfileArgs),
+    /// Compare two imsynth EXR files channel by channel (exit 0 within tolerance, 1 not).
+    Diff(DiffArgs),
+    /// Check (or update) the reference images of a reference set (tests/reference).
+    Reference(ReferenceArgs),
+    /// Write any primitive, surface or terrain of the scene format as an OBJ file.
+    Mesh(MeshArgs),
+}
+
+/// `imsynth mesh`.
+#[derive(Debug, Args)]
+pub struct MeshArgs {
+    /// Object kind, as in a scene file's `[[objects]] kind` (sphere, bspline_surface, terrain, ...).
+    pub kind: String,
+    /// The kind's parameters as `KEY=VALUE` with TOML values, e.g. `radius=2` `npv=9`
+    /// `points=[[0,0,0],[1,0,0]]`; `transforms=[...]` is applied to the mesh.
+    pub params: Vec<String>,
+    /// Output OBJ file.
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// Where a renderer runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Backend {
+    /// Vulkan compute on the chosen device.
+    Gpu,
+    /// The CPU reference (imsynth-kernel).
+    Cpu,
+}
+
+/// Which rendering algorithm runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Renderer {
+    /// The compute z-buffer (DESIGN §3).
+    Zbuffer,
+    /// The Whitted ray tracer (DESIGN §4).
+    Raytrace,
+}
+
+impl Renderer {
+    /// The name on the command line and in files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Zbuffer => "zbuffer",
+            Self::Raytrace => "raytrace",
+        }
+    }
+}
+
+impl Backend {
+    /// The name on the command line and in files.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Gpu => "gpu",
+            Self::Cpu => "cpu",
+        }
+    }
+}
+
+/// A shading mode on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ShadingArg {
+    /// One intensity per face.
+    Flat,
+    /// Intensities interpolated from the vertices.
+    Gouraud,
+    /// Normals interpolated, intensity per pixel.
+    Phong,
+}
+
+impl From<ShadingArg> for ShadingMode {
+    fn from(s: ShadingArg) -> Self {
+        match s {
+            ShadingArg::Flat => Self::Flat,
+            ShadingArg::Gouraud => Self::Gouraud,
+            ShadingArg::Phong => Self::Phong,
+        }
+    }
+}
+
+/// The ray tracer's options (`--renderer raytrace`, `profile raytrace`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Args)]
+pub struct TraceArgs {
+    /// Ray tracer: reflection/refraction bounces after the primary hit (default 4).
+    #[arg(long, value_name = "N",
+          value_parser = clap::value_parser!(u32).range(0..=i64::from(MAX_TRACE_DEPTH)))]
+    pub max_depth: Option<u32>,
+    /// Ray tracer: cast no shadow rays (every light reaches every point).
+    #[arg(long)]
+    pub no_shadows: bool,
+}
+
+impl TraceArgs {
+    /// Whether any ray-tracer option was given.
+    #[must_use]
+    pub fn given(&self) -> bool {
+        self.max_depth.is_some() || self.no_shadows
+    }
+
+    /// `TraceOptions::default()` with these options applied.
+    #[must_use]
+    pub fn options(&self) -> TraceOptions {
+        let d = TraceOptions::default();
+        TraceOptions {
+            max_depth: self.max_depth.unwrap_or(d.max_depth),
+            shadows: !self.no_shadows,
+            ..d
+        }
+    }
+}
+
+/// `imsynth render`.
+#[derive(Debug, Args)]
+pub struct RenderArgs {
+    /// Scene file (TOML); the built-in default scene when omitted.
+    pub scene: Option<PathBuf>,
+    /// Output EXR file (its folder is created).
+    #[arg(long, default_value = "out/render.exr")]
+    pub out: PathBuf,
+    /// Also write an sRGB PNG preview next to the EXR (same name, .png).
+    #[arg(long)]
+    pub png: bool,
+    /// Image width in pixels, replacing the scene's.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
+    pub width: Option<u32>,
+    /// Image height in pixels, replacing the scene's.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
+    pub height: Option<u32>,
+    /// Rendering algorithm.
+    #[arg(long, value_enum, default_value_t = Renderer::Zbuffer)]
+    pub renderer: Renderer,
+    /// Where it runs.
+    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
+    pub backend: Backend,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Shading mode for every object, replacing the scene's.
+    #[arg(long, value_enum)]
+    pub shading: Option<ShadingArg>,
+    /// Ray-tracer options.
+    #[command(flatten)]
+    pub trace: TraceArgs,
+}
+
+/// A kernel `imsynth profile` times.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Kernel {
+    /// The compute z-buffer, against the device's own rasterizer.
+    Zbuffer,
+    /// The ray tracer: full render, then primary and shadow rays alone.
+    Raytrace,
+    /// The deformation stage (a built-in twist and taper) on the scene's vertices.
+    Deform,
+}
+
+impl Kernel {
+    /// The name on the command line and in the JSON report.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Zbuffer => "zbuffer",
+            Self::Raytrace => "raytrace",
+            Self::Deform => "deform",
+        }
+    }
+}
+
+/// `imsynth profile`.
+#[derive(Debug, Args)]
+pub struct ProfileArgs {
+    /// The kernel to time.
+    #[arg(value_enum)]
+    pub kernel: Kernel,
+    /// A scene file, or a built-in benchmark scene (`small`: about 1 M small triangles at
+    /// 1920x1080; `large`: 300 large triangles); both built-in scenes when omitted.
+    pub scene: Option<String>,
+    /// Timed runs.
+    #[arg(short = 'n', long = "runs", default_value_t = 10,
+          value_parser = clap::value_parser!(u32).range(1..=100_000))]
+    pub runs: u32,
+    /// Untimed warm-up runs before them.
+    #[arg(long, default_value_t = 2,
+          value_parser = clap::value_parser!(u32).range(0..=100_000))]
+    pub warmup: u32,
+    /// Print the report as JSON (schema: `imsynth::profile_report`) instead of text.
+    #[arg(long)]
+    pub json: bool,
+    /// Also write a Chrome trace-event JSON file (chrome://tracing, Perfetto).
+    #[arg(long, value_name = "FILE.json")]
+    pub trace: Option<PathBuf>,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Ray-tracer options (`raytrace` only).
+    #[command(flatten)]
+    pub trace_options: TraceArgs,
+}
+
+/// Parses `--channels` items.
+fn parse_channel(s: &str) -> Result<Channel, String> {
+    Channel::parse(s.trim()).ok_or_else(|| {
+        let names: Vec<&str> = Channel::ALL.iter().map(|c| c.name()).collect();
+        format!("unknown channel '{s}' (channels: {})", names.join(" "))
+    })
+}
+
+/// One `--tolerance` item: `CH=VALUE`, where `CH` is a float channel, `color` (R G B A),
+/// `normal` (the three normal components) or `all` (every float channel).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ToleranceArg {
+    /// The channels it sets.
+    pub channels: Vec<Channel>,
+    /// The tolerance.
+    pub value: f64,
+}
+
+/// Parses a `--tolerance` item.
+fn parse_tolerance(s: &str) -> Result<ToleranceArg, String> {
+    let (name, value) = s
+        .split_once('=')
+        .ok_or_else(|| format!("'{s}' is not CH=VALUE"))?;
+    let value: f64 = value
+        .trim()
+        .parse()
+        .ok()
+        .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+        .ok_or_else(|| format!("'{value}' is not a finite number >= 0"))?;
+    let channels = match tolerance_channels(name) {
+        Some(c) => c,
+        None => {
+            let c = parse_channel(name)?;
+            return Err(format!("{c} is compared exactly and takes no tolerance"));
+        }
+    };
+    Ok(ToleranceArg { channels, value })
+}
+
+/// `imsynth diff`.
+#[derive(Debug, Args)]
+pub struct DiffArgs {
+    /// The first image (imsynth EXR).
+    pub a: PathBuf,
+    /// The second image, the reference (relative tolerances are relative to its values).
+    pub b: PathBuf,
+    /// Channels to compare, comma separated (default: all ten).
+    #[arg(long, value_delimiter = ',', value_parser = parse_channel)]
+    pub channels: Vec<Channel>,
+    /// Tolerance of float channels, CH=VALUE (CH: R G B A Z normal.X normal.Y normal.Z, or
+    /// color, normal, all); repeatable; default 1e-5 each.
+    #[arg(long = "tolerance", value_name = "CH=VALUE", value_parser = parse_tolerance)]
+    pub tolerances: Vec<ToleranceArg>,
+    /// Write a heat map EXR (R: largest error, differs: mask) and a PNG beside it.
+    #[arg(long, value_name = "OUT.exr")]
+    pub heatmap: Option<PathBuf>,
+    /// Print the report as JSON (schema: `imsynth::cli_diff`) instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `imsynth reference`.
+#[derive(Debug, Args)]
+#[command(group(ArgGroup::new("mode").required(true).args(["check", "update"])))]
+pub struct ReferenceArgs {
+    /// The reference set: a folder with index.toml, the scenes and their EXRs.
+    #[arg(long, default_value = "tests/reference")]
+    pub dir: PathBuf,
+    /// Re-render every scene and compare it with its reference (exit 1 on any failure).
+    #[arg(long)]
+    pub check: bool,
+    /// Re-render every scene and rewrite its reference (GPU backend only).
+    #[arg(long)]
+    pub update: bool,
+    /// Only these scenes (by name; repeatable).
+    #[arg(long = "only", value_name = "NAME")]
+    pub only: Vec<String>,
+    /// Render with this backend instead of each scene's (checking only).
+    #[arg(long, value_enum)]
+    pub backend: Option<Backend>,
+    /// Where a failed check writes the current image and its heat maps.
+    #[arg(long, default_value = "target/reference-failures")]
+    pub failures: PathBuf,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+/// Runs a parsed command line; the status is 0, or 1 for a failed comparison.
+///
+/// # Errors
+/// Whatever the command fails with; [`Error::exit_status`] gives the exit code.
+pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
+    match &cli.command {
+        Command::Render(args) => crate::cli_render::render(args).map(|()| ExitStatus::Ok),
+        Command::Devices => crate::cli_devices::devices().map(|()| ExitStatus::Ok),
+        Command::Profile(args) => crate::cli_profile::profile(args).map(|()| ExitStatus::Ok),
+        Command::Diff(args) => crate::cli_diff::diff(args),
+        Command::Reference(args) => crate::cli_reference::reference(args),
+        Command::Mesh(args) => {
+            let triangles = crate::cli_mesh::mesh(&args.kind, &args.params, &args.out, std::path::Path::new(""))?;
+            println!("wrote {} ({triangles} triangles)", args.out.display());
+            Ok(ExitStatus::Ok)
+        }
+    }
+}
+
+/// Prints the one error line.
+fn report(message: &str) {
+    eprintln!(
+        "imsynth: error: {}",
+        message.split_whitespace().collect::<Vec<_>>().join(" ")
+    );
+}
+
+/// clap's multi-line error as one line: the error, any tip, and the usage.
+fn clap_one_line(e: &clap::Error) -> String {
+    let text = e.to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or("invalid command line");
+    let mut out = first.strip_prefix("error: ").unwrap_or(first).to_string();
+    for line in lines {
+        if let Some(tip) = line.strip_prefix("tip: ") {
+            out.push_str(&format!("; {tip}"));
+        } else if let Some(usage) = line.strip_prefix("Usage: ") {
+            out.push_str(&format!("; usage: {usage}"));
+        }
+    }
+    out
+}
+
+/// The last panic's message and location, recorded by the silent panic hook.
+static PANIC_MESSAGE: Mutex<Option<String>> = Mutex::new(None);
+
+/// Replaces the panic hook with one that only records the message, so a panic prints no
+/// backtrace; [`main`] reports it as one line.
+fn install_quiet_panic_hook() {
+    std::panic::set_hook(Box::new(|info| {
+        let payload = info.payload();
+        let what = payload
+            .downcast_ref::<&str>()
+            .map(|s| (*s).to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into());
+        let place = info
+            .location()
+            .map(|l| format!(" at {}:{}", l.file(), l.line()))
+            .unwrap_or_default();
+        if let Ok(mut slot) = PANIC_MESSAGE.lock() {
+            *slot = Some(format!("{what}{place}"));
+        }
+    }));
+}
+
+/// The whole program: parse `args` (the first is the program name), run, report.
+#[must_use]
+pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
+    install_quiet_panic_hook();
+    let cli = match Cli::try_parse_from(args) {
+        Ok(cli) => cli,
+        Err(e) => {
+            return match e.kind() {
+                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
+                    // Help and version go to stdout and are no error.
+                    let _ = e.print();
+                    ExitCode::SUCCESS
+                }
+                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
+                    let _ = e.print();
+                    ExitCode::from(ExitStatus::Usage.code())
+                }
+                _ => {
+                    report(&clap_one_line(&e));
+                    ExitCode::from(ExitStatus::Usage.code())
+                }
+            };
+        }
+    };
+    let status = match std::panic::catch_unwind(|| run(&cli)) {
+        Ok(Ok(status)) => status,
+        Ok(Err(e)) => {
+            report(&e.to_string());
+            e.exit_status()
+        }
+        Err(_) => {
+            let message = PANIC_MESSAGE
+                .lock()
+                .ok()
+                .and_then(|m| m.clone())
+                .unwrap_or_default();
+            report(&Error::Internal(format!("panic: {message}")).to_string());
+            ExitStatus::Internal
+        }
+    };
+    ExitCode::from(status.code())
+}
+
+/// [`main_with`] on the process's arguments.
+#[must_use]
+pub fn main() -> ExitCode {
+    main_with(std::env::args_os())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn clap_errors_fold_into_one_line() {
+        let e = Cli::try_parse_from(["imsynth", "render", "--widht", "3"]).unwrap_err();
+        let line = clap_one_line(&e);
+        assert!(!line.contains('\n'));
+        assert!(
+            line.contains("--widht") && line.contains("usage: imsynth render"),
+            "{line}"
+        );
+    }
+
+    #[test]
+    fn image_size_options_reject_zero_and_oversize() {
+        for bad in ["0", "16385", "-3", "x"] {
+            let e = Cli::try_parse_from(["imsynth", "render", "--width", bad]).unwrap_err();
+            assert_eq!(e.exit_code(), 2, "{bad}");
+        }
+        assert!(Cli::try_parse_from(["imsynth", "render", "--height", "16384"]).is_ok());
+    }
+}

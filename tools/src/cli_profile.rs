@@ -1,0 +1,144 @@
+//! `imsynth profile KERNEL [SCENE]`: times a GPU kernel with GPU timestamps (warm-up runs,
+//! then N timed runs; per-stage median, min, max and relative spread) on a scene file or the
+//! built-in benchmark scenes ([`crate::bench_scenes`]), and prints the report as text or JSON
+//! ([`crate::profile_report`]), optionally with a Chrome trace ([`crate::trace_json`]).
+//! Progress goes to stderr. Speed is reported, never judged.
+
+use std::path::Path;
+
+use imsynth_kernel::raster::prepare::prepare;
+use imsynth_kernel::scene::Scene;
+use imsynth_vk::profile::{profile_deform, profile_raytrace, profile_zbuffer};
+use imsynth_vk::Context;
+
+use crate::bench_scenes::{bench_deformation, bench_scene, NAMES};
+use crate::cli::{Kernel, ProfileArgs};
+use crate::cli_render::{check_validation, gpu_context, Progress};
+use crate::error::Error;
+use crate::profile_report::{KernelReport, ProfileReport, SceneFacts, SCHEMA_VERSION};
+use crate::scene::{load_scene, Overrides};
+use crate::trace_json::write_trace;
+
+/// The scenes to profile: `scene` (a built-in name, else a scene file), or every built-in one.
+fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<(String, Scene)>, Error> {
+    let Some(given) = scene else {
+        return Ok(NAMES
+            .iter()
+            .filter_map(|&n| bench_scene(n).map(|s| (n.to_string(), s)))
+            .collect());
+    };
+    if let Some(s) = bench_scene(given) {
+        return Ok(vec![(given.to_string(), s)]);
+    }
+    let path = Path::new(given);
+    if !path.exists() {
+        return Err(Error::Usage(format!(
+            "'{given}' is neither a built-in scene ({}) nor a scene file",
+            NAMES.join(", ")
+        )));
+    }
+    let loaded = load_scene(path, &Overrides::default())?;
+    for w in &loaded.warnings {
+        progress.note(&format!("warning: {w}"));
+    }
+    Ok(vec![(given.to_string(), loaded.scene)])
+}
+
+/// Runs `kernel` on one scene.
+fn profile_one(
+    ctx: &Context,
+    args: &ProfileArgs,
+    name: &str,
+    scene: &Scene,
+    progress: &Progress,
+) -> Result<KernelReport, Error> {
+    let facts = SceneFacts {
+        name: name.to_string(),
+        width: scene.width,
+        height: scene.height,
+        vertices: scene
+            .objects
+            .iter()
+            .map(|o| o.mesh.positions.len() as u64)
+            .sum(),
+    };
+    let (warmup, runs) = (args.warmup, args.runs);
+    let step = |m: &str| progress.stage(format!("{} on {name}: {m}", args.kernel.name()));
+    Ok(match args.kernel {
+        Kernel::Zbuffer => {
+            KernelReport::zbuffer(&facts, &profile_zbuffer(ctx, scene, warmup, runs, step)?)
+        }
+        Kernel::Raytrace => {
+            let options = args.trace_options.options();
+            let p = profile_raytrace(ctx, scene, &options, warmup, runs, step)?;
+            KernelReport::raytrace(&facts, &p, options.max_depth)
+        }
+        Kernel::Deform => {
+            step("flattening the scene");
+            let prepared = prepare(scene)?;
+            let stack = bench_deformation().map_err(|e| {
+                Error::Internal(format!("the built-in deformation does not encode: {e}"))
+            })?;
+            let p = profile_deform(
+                ctx,
+                &prepared.positions,
+                &prepared.normals,
+                &stack,
+                warmup,
+                runs,
+                step,
+            )?;
+            KernelReport::deform(&facts, prepared.tris.len() as u64, &p)
+        }
+    })
+}
+
+/// Runs `imsynth profile`.
+///
+/// # Errors
+/// Bad options (2), an unknown scene name (2), an invalid scene (65), no Vulkan device (69), a
+/// GPU failure, or a trace file that cannot be written (74).
+pub fn profile(args: &ProfileArgs) -> Result<(), Error> {
+    if args.trace_options.given() && args.kernel != Kernel::Raytrace {
+        return Err(Error::Usage(
+            "--max-depth and --no-shadows only apply to profile raytrace".into(),
+        ));
+    }
+    if args.trace.as_ref().is_some_and(|t| t.file_name().is_none()) {
+        return Err(Error::Usage("--trace must name a file".into()));
+    }
+    let progress = Progress::new();
+    progress.stage("loading the scenes".into());
+    let scenes = scenes(args.scene.as_deref(), &progress)?;
+    progress.stage("starting Vulkan".into());
+    let ctx = gpu_context(args.device.as_deref())?;
+    let mut profiles = Vec::with_capacity(scenes.len());
+    for (name, scene) in &scenes {
+        profiles.push(profile_one(&ctx, args, name, scene, &progress)?);
+    }
+    check_validation(&ctx, &progress)?;
+    let report = ProfileReport {
+        schema_version: SCHEMA_VERSION,
+        imsynth_version: env!("CARGO_PKG_VERSION").into(),
+        device: ctx.info().into(),
+        warmup: args.warmup,
+        runs: args.runs,
+        profiles,
+    };
+    if let Some(path) = &args.trace {
+        progress.stage(format!("writing {}", path.display()));
+        write_trace(path, &report)?;
+    }
+    drop(progress);
+    if args.json {
+        let text = serde_json::to_string_pretty(&report)
+            .map_err(|e| Error::Internal(format!("cannot serialise the report: {e}")))?;
+        println!("{text}");
+    } else {
+        println!("{}", report.to_text());
+        if let Some(path) = &args.trace {
+            println!("wrote {}", path.display());
+        }
+    }
+    Ok(())
+}

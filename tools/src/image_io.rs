@@ -1,0 +1,189 @@
+//! 8-bit sRGB image files: textures read into linear RGBA (`kernel::shade::Texture`) and the
+//! PNG preview written from a framebuffer's colour (DESIGN §7), both through the `image` crate.
+//!
+//! The transfer function is the sRGB standard's (IEC 61966-2-1):
+//! encode `c <= 0.0031308 ? 12.92 c : 1.055 c^(1/2.4) - 0.055`,
+//! decode `s <= 0.04045 ? s / 12.92 : ((s + 0.055) / 1.055)^2.4`. Alpha is linear in both.
+
+use std::fs::File;
+use std::io::BufReader;
+use std::path::Path;
+
+use image::codecs::png::PngEncoder;
+use image::{ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
+use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::scene::MAX_IMAGE_SIDE;
+use imsynth_kernel::shade::Texture;
+
+use crate::atomic::write_atomically;
+use crate::error::{FileError, ImageIoError};
+
+/// sRGB encoding of a linear value in [0, 1] (IEC 61966-2-1):
+/// `12.92 c` below 0.0031308, else `1.055 c^(1/2.4) - 0.055`.
+#[must_use]
+pub fn srgb_encode(linear: f32) -> f32 {
+    if linear <= 0.003_130_8 {
+        12.92 * linear
+    } else {
+        1.055 * linear.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+/// sRGB decoding of an encoded value in [0, 1] (IEC 61966-2-1):
+/// `s / 12.92` up to 0.04045, else `((s + 0.055) / 1.055)^2.4`.
+#[must_use]
+pub fn srgb_decode(encoded: f32) -> f32 {
+    if encoded <= 0.040_45 {
+        encoded / 12.92
+    } else {
+        ((encoded + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+/// A linear value in [0, 1] as an 8-bit sRGB code: clamped, encoded, rounded to nearest.
+/// NaN becomes 0.
+#[must_use]
+pub fn linear_to_srgb8(linear: f32) -> u8 {
+    let c = if linear.is_nan() {
+        0.0
+    } else {
+        linear.clamp(0.0, 1.0)
+    };
+    // In [0, 255.5) after the clamp, so the cast cannot truncate out of range.
+    (srgb_encode(c) * 255.0 + 0.5) as u8
+}
+
+/// An alpha in [0, 1] as an 8-bit code: clamped, scaled, rounded to nearest (no transfer
+/// function). NaN becomes 0.
+fn alpha_to_8(alpha: f32) -> u8 {
+    let a = if alpha.is_nan() {
+        0.0
+    } else {
+        alpha.clamp(0.0, 1.0)
+    };
+    (a * 255.0 + 0.5) as u8
+}
+
+/// Reads an image file (any format the `image` crate was built with: PNG here) as a linear
+/// RGBA texture: RGB decoded from 8-bit sRGB with [`srgb_decode`], alpha scaled to [0, 1]. Row 0
+/// is the top row of the image (v = 0). 16-bit images are reduced to 8 bits first.
+///
+/// # Errors
+/// [`ImageIoError::File`] when the file cannot be opened or read, [`ImageIoError::Invalid`] when
+/// it is not a decodable image or a side exceeds `MAX_IMAGE_SIDE`.
+pub fn load_texture(path: &Path) -> Result<Texture, ImageIoError> {
+    let invalid = |reason: String| ImageIoError::Invalid {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = File::open(path).map_err(FileError::on("open", path))?;
+    let mut reader = ImageReader::new(BufReader::new(file))
+        .with_guessed_format()
+        .map_err(FileError::on("read", path))?;
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    reader.limits(limits);
+    let image = reader.decode().map_err(|e| match e {
+        ImageError::IoError(source) => FileError::on("read", path)(source).into(),
+        other => invalid(other.to_string()),
+    })?;
+    let rgba = image.to_rgba8();
+    let lut: Vec<f32> = (0..=255u8)
+        .map(|s| srgb_decode(f32::from(s) / 255.0))
+        .collect();
+    let texels = rgba
+        .pixels()
+        .map(|p| {
+            let [r, g, b, a] = p.0;
+            [
+                lut[usize::from(r)],
+                lut[usize::from(g)],
+                lut[usize::from(b)],
+                f32::from(a) / 255.0,
+            ]
+        })
+        .collect();
+    Ok(Texture {
+        width: rgba.width(),
+        height: rgba.height(),
+        texels,
+    })
+}
+
+/// The framebuffer's colour as 8-bit sRGBA bytes, row 0 first: RGB by [`linear_to_srgb8`],
+/// alpha clamped and scaled.
+#[must_use]
+pub fn preview_rgba8(framebuffer: &Framebuffer) -> Vec<u8> {
+    framebuffer
+        .color
+        .iter()
+        .flat_map(|&[r, g, b, a]| {
+            [
+                linear_to_srgb8(r),
+                linear_to_srgb8(g),
+                linear_to_srgb8(b),
+                alpha_to_8(a),
+            ]
+        })
+        .collect()
+}
+
+/// Writes the PNG preview of `framebuffer` (8-bit sRGB RGBA, clamped; see [`preview_rgba8`])
+/// to `path` atomically.
+///
+/// # Errors
+/// [`ImageIoError::Encode`] for an empty or inconsistent framebuffer or an encoder failure,
+/// [`ImageIoError::File`] when the file cannot be written (nothing is left behind then).
+pub fn write_png(path: &Path, framebuffer: &Framebuffer) -> Result<(), ImageIoError> {
+    let (w, h) = (framebuffer.width, framebuffer.height);
+    let encode = |reason: String| ImageIoError::Encode {
+        path: path.to_path_buf(),
+        reason,
+    };
+    if w == 0 || h == 0 || framebuffer.color.len() != w as usize * h as usize {
+        return Err(encode(format!(
+            "framebuffer {w}x{h} has {} colour values",
+            framebuffer.color.len()
+        )));
+    }
+    let bytes = preview_rgba8(framebuffer);
+    write_atomically(path, |writer| {
+        PngEncoder::new(writer)
+            .write_image(&bytes, w, h, ExtendedColorType::Rgba8)
+            .map_err(|e| match e {
+                ImageError::IoError(source) => FileError::on("write", path)(source).into(),
+                other => encode(other.to_string()),
+            })
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn srgb_decode_inverts_encode(c in 0.0f32..=1.0) {
+            let back = srgb_decode(srgb_encode(c));
+            prop_assert!((back - c).abs() <= 1e-5, "{c} -> {back}");
+        }
+
+        #[test]
+        fn srgb8_round_trip_is_exact(s in 0u8..=255) {
+            prop_assert_eq!(linear_to_srgb8(srgb_decode(f32::from(s) / 255.0)), s);
+        }
+    }
+
+    #[test]
+    fn srgb_known_values() {
+        // Both branches meet at the break point, and mid grey encodes to 0.7354.
+        assert!((srgb_encode(0.003_130_8) - 0.040_45).abs() < 1e-6);
+        assert!((srgb_encode(0.5) - 0.735_357).abs() < 1e-5);
+        assert_eq!(linear_to_srgb8(f32::NAN), 0);
+        assert_eq!(linear_to_srgb8(-3.0), 0);
+        assert_eq!(linear_to_srgb8(7.0), 255);
+        assert_eq!(linear_to_srgb8(0.5), 188);
+    }
+}

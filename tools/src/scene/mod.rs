@@ -1,0 +1,330 @@
+//! TOML scene files (DESIGN §7) to validated `imsynth_kernel::scene::Scene`s.
+//!
+//! A file is parsed twice: once into a tree of byte spans ([`locate`]) and once into the serde
+//! structs of [`file`] (every table `deny_unknown_fields`); the converters (`camera`, `lights`,
+//! `materials`, `objects`) check every value and name the field they reject, and the span tree
+//! places it, so every error reads `file:line:column: field.path: message`. The defaults are
+//! the `DEFAULT_*` constants here and in the converters; `tools/scenes/default.toml` uses most
+//! of the format.
+
+mod camera;
+mod check;
+mod file;
+mod lights;
+mod locate;
+mod modelling;
+mod materials;
+mod objects;
+
+use std::io::Read;
+use std::path::Path;
+
+use glam::Vec3;
+use imsynth_kernel::scene::{Scene, MAX_IMAGE_SIDE};
+use imsynth_kernel::shade::ShadingMode;
+
+pub use camera::{DEFAULT_FAR, DEFAULT_FOV_DEG, DEFAULT_NEAR, DEFAULT_SCREEN_HALF_HEIGHT};
+pub use lights::{DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOR, DEFAULT_SPOT_EXPONENT};
+pub use locate::line_column;
+pub use materials::DEFAULT_MATERIAL;
+pub use objects::defaults as primitive_defaults;
+
+use check::{color, invalid, to_f32, Invalid};
+use file::SceneFile;
+use locate::{FieldPath, SpanTree};
+
+use crate::error::{Error, FileError, SceneFileError};
+
+/// The built-in default scene (tools/scenes/default.toml): the lab's primitives on a ground
+/// box, all three shading modes, ambient, directional, point and spot lights, a perspective
+/// look-at camera.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../../scenes/default.toml");
+/// The name the default scene has in messages.
+pub const DEFAULT_SCENE_NAME: &str = "<built-in>/default.toml";
+/// Image width when `[image] width` is not given.
+pub const DEFAULT_WIDTH: u32 = 640;
+/// Image height when `[image] height` is not given.
+pub const DEFAULT_HEIGHT: u32 = 480;
+/// Background when `[image] background` is not given: opaque black.
+pub const DEFAULT_BACKGROUND: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
+/// Ambient intensity Ia when `ambient` is not given.
+pub const DEFAULT_AMBIENT: [f64; 3] = [0.1, 0.1, 0.1];
+
+/// Largest scene file read (64 MiB): a scene is text, and this keeps a wrong path (a device,
+/// a huge binary) from exhausting memory.
+pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
+/// Command-line overrides applied while converting (the camera depends on the image size).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Overrides {
+    /// Replaces `[image] width`.
+    pub width: Option<u32>,
+    /// Replaces `[image] height`.
+    pub height: Option<u32>,
+    /// Replaces every object's `shading`.
+    pub shading: Option<ShadingMode>,
+}
+
+/// A scene ready for the renderers, with what the output files record about its source.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadedScene {
+    /// The validated scene.
+    pub scene: Scene,
+    /// [`source_hash`] of the scene file's bytes.
+    pub source_hash: u64,
+    /// Non-fatal problems (e.g. degenerate OBJ faces dropped).
+    pub warnings: Vec<String>,
+}
+
+/// FNV-1a, 64 bits (Fowler, Noll, Vo): `h = 0xcbf29ce484222325`, then for each byte
+/// `h = (h ^ byte) * 0x100000001b3` (wrapping). Stable across platforms and versions; used as
+/// `imsynth.scene_hash`.
+#[must_use]
+pub fn source_hash(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+    })
+}
+
+/// Reads and converts the scene file `path`; relative paths inside it (textures, OBJ files)
+/// are relative to its folder.
+///
+/// # Errors
+/// [`Error::File`] when the file cannot be read, [`Error::Scene`] when it is not a valid scene.
+pub fn load_scene(path: &Path, overrides: &Overrides) -> Result<LoadedScene, Error> {
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)
+        .and_then(|f| f.take(MAX_SCENE_FILE_BYTES + 1).read_to_end(&mut bytes))
+        .map_err(FileError::on("read scene", path))?;
+    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
+        return Err(SceneFileError {
+            file: path.to_path_buf(),
+            position: None,
+            field: String::new(),
+            message: format!("the file is larger than {MAX_SCENE_FILE_BYTES} bytes"),
+        }
+        .into());
+    }
+    let text = std::str::from_utf8(&bytes).map_err(|e| {
+        let valid = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or_default();
+        SceneFileError {
+            file: path.to_path_buf(),
+            position: Some(line_column(valid, valid.len())),
+            field: String::new(),
+            message: "the file is not valid UTF-8".into(),
+        }
+    })?;
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    Ok(parse_scene(text, path, base_dir, overrides)?)
+}
+
+/// The built-in default scene ([`DEFAULT_SCENE_TOML`]), parsed like any file.
+///
+/// # Errors
+/// Only if the built-in text is broken (a test makes sure it is not) or an override is invalid.
+pub fn default_scene(overrides: &Overrides) -> Result<LoadedScene, SceneFileError> {
+    parse_scene(
+        DEFAULT_SCENE_TOML,
+        Path::new(DEFAULT_SCENE_NAME),
+        Path::new(""),
+        overrides,
+    )
+}
+
+/// Parses and converts scene text. `file` names the file in errors; `base_dir` is the folder
+/// relative texture and OBJ paths start from. Never panics on any input.
+///
+/// # Errors
+/// The first syntax, type or value error, with file, line, column and field path.
+pub fn parse_scene(
+    text: &str,
+    file: &Path,
+    base_dir: &Path,
+    overrides: &Overrides,
+) -> Result<LoadedScene, SceneFileError> {
+    let error = |position: Option<(usize, usize)>, field: String, message: &str| SceneFileError {
+        file: file.to_path_buf(),
+        position,
+        field,
+        message: message.split_whitespace().collect::<Vec<_>>().join(" "),
+    };
+    let at = |offset: usize| line_column(text, offset);
+    let tree = SpanTree::parse(text)
+        .map_err(|e| error(e.span().map(|s| at(s.start)), String::new(), e.message()))?;
+    let scene_file: SceneFile = toml::from_str(text).map_err(|e| {
+        let field = e
+            .span()
+            .map(|s| tree.path_at(s.start).to_string())
+            .unwrap_or_default();
+        error(
+            e.span().map(|s| at(s.start)),
+            field.clone(),
+            &with_hint(e.message(), &field),
+        )
+    })?;
+    let mut warnings = Vec::new();
+    let scene = convert(&scene_file, base_dir, overrides, &mut warnings).map_err(|e| {
+        error(
+            tree.span_of(&e.field).map(|s| at(s.start)),
+            e.field.to_string(),
+            &e.message,
+        )
+    })?;
+    Ok(LoadedScene {
+        scene,
+        source_hash: source_hash(text.as_bytes()),
+        warnings,
+    })
+}
+
+/// The keys of the top level of a scene file.
+const TOP_LEVEL_KEYS: [&str; 7] = [
+    "image",
+    "camera",
+    "ambient",
+    "cull_backfaces",
+    "lights",
+    "materials",
+    "objects",
+];
+
+/// toml's `message`, with a hint when a top-level key was read as part of the table `field`
+/// (TOML puts every key after a `[table]` header into that table).
+fn with_hint(message: &str, field: &str) -> String {
+    let misplaced = TOP_LEVEL_KEYS
+        .iter()
+        .any(|k| message.starts_with(&format!("unknown field `{k}`")));
+    if misplaced && !field.is_empty() {
+        format!("{message} (top-level keys must come before the first [table] header)")
+    } else {
+        message.to_string()
+    }
+}
+
+/// The image side `value` (a field or its override), checked against `MAX_IMAGE_SIDE`.
+fn image_side(field: &FieldPath, value: u32) -> Result<u32, Invalid> {
+    if (1..=MAX_IMAGE_SIDE).contains(&value) {
+        Ok(value)
+    } else {
+        invalid(
+            field,
+            format!("must be in 1..={MAX_IMAGE_SIDE}, got {value}"),
+        )
+    }
+}
+
+/// `[image] background`: 3 (opaque) or 4 linear components, finite.
+fn background(field: &FieldPath, v: Option<&[f64]>) -> Result<[f32; 4], Invalid> {
+    let Some(v) = v else {
+        return Ok(DEFAULT_BACKGROUND);
+    };
+    let mut out = [0.0, 0.0, 0.0, 1.0];
+    if !(3..=4).contains(&v.len()) {
+        return invalid(
+            field,
+            format!("must have 3 (RGB) or 4 (RGBA) components, got {}", v.len()),
+        );
+    }
+    for (o, &x) in out.iter_mut().zip(v) {
+        *o = to_f32(field, x)?;
+    }
+    Ok(out)
+}
+
+/// The whole conversion; errors name their field.
+fn convert(
+    f: &SceneFile,
+    base_dir: &Path,
+    overrides: &Overrides,
+    warnings: &mut Vec<String>,
+) -> Result<Scene, Invalid> {
+    let root = FieldPath::root();
+    let image = root.key("image");
+    let section = f.image.as_ref();
+    let width = overrides
+        .width
+        .or(section.and_then(|s| s.width))
+        .unwrap_or(DEFAULT_WIDTH);
+    let height = overrides
+        .height
+        .or(section.and_then(|s| s.height))
+        .unwrap_or(DEFAULT_HEIGHT);
+    let width = image_side(&image.key("width"), width)?;
+    let height = image_side(&image.key("height"), height)?;
+    let background = background(
+        &image.key("background"),
+        section.and_then(|s| s.background.as_deref()),
+    )?;
+    let camera = camera::build_camera(&f.camera, width, height, &root.key("camera"))?;
+    let ambient: Vec3 = color(&root.key("ambient"), f.ambient.unwrap_or(DEFAULT_AMBIENT))?;
+    let lights = f
+        .lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| lights::build_light(l, &root.key("lights").index(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut materials = materials::build_materials(&f.materials, base_dir)?;
+    let mut objects = Vec::with_capacity(f.objects.len());
+    for (i, o) in f.objects.iter().enumerate() {
+        let mut object = objects::build_object(o, i, &mut materials, base_dir, warnings)?;
+        if let Some(shading) = overrides.shading {
+            object.shading = shading;
+        }
+        objects.push(object);
+    }
+    let scene = Scene {
+        width,
+        height,
+        background,
+        camera,
+        ambient,
+        lights,
+        materials: materials.materials,
+        textures: materials.textures,
+        objects,
+        cull_backfaces: f.cull_backfaces.unwrap_or(false),
+    };
+    scene.validate().map_err(|e| Invalid {
+        field: root,
+        message: e.to_string(),
+    })?;
+    Ok(scene)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn fnv1a_64_known_vectors() {
+        // Reference values from the FNV specification's test suite.
+        assert_eq!(source_hash(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(source_hash(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(source_hash(b"foobar"), 0x8594_4171_f739_67e8);
+    }
+
+    #[test]
+    fn default_scene_parses_and_uses_every_primitive_shading_and_light() {
+        let loaded = default_scene(&Overrides::default()).unwrap();
+        let s = &loaded.scene;
+        assert!(loaded.warnings.is_empty());
+        let kinds: Vec<_> = s.objects.iter().map(|o| o.shading).collect();
+        for mode in [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong] {
+            assert!(kinds.contains(&mode), "{mode:?} unused");
+        }
+        use imsynth_kernel::shade::Light;
+        assert!(s
+            .lights
+            .iter()
+            .any(|l| matches!(l, Light::Directional { .. })));
+        assert!(s.lights.iter().any(|l| matches!(l, Light::Point { .. })));
+        assert!(s.lights.iter().any(|l| matches!(l, Light::Spot { .. })));
+        assert!(s.ambient.max_element() > 0.0);
+        assert!(!s.camera.parallel);
+        assert!(s.objects.len() >= 7);
+        assert_eq!(
+            loaded.source_hash,
+            source_hash(DEFAULT_SCENE_TOML.as_bytes())
+        );
+    }
+}

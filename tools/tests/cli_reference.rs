@@ -1,0 +1,92 @@
+//! `imsynth reference`: a passing check exits 0, a failing one 1 with the failure files named,
+//! updating from the CPU backend is refused (2), a missing set is an I/O error (74).
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use common::{assert_code, assert_fails, imsynth, s};
+
+fn reference_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference")
+}
+
+#[test]
+fn check_of_one_shipped_scene_exits_0() {
+    let failures = common::scratch("cli_reference", "pass");
+    let args = [
+        "reference",
+        "--check",
+        "--dir",
+        &s(&reference_dir()),
+        "--only",
+        "cabinet",
+        "--failures",
+        &s(&failures),
+    ];
+    let run = imsynth(&args, &[("IMSYNTH_VALIDATION", "1")]);
+    assert_code(&run, 0);
+    assert!(
+        run.stdout.contains("ok      cabinet (zbuffer on gpu)"),
+        "{}",
+        run.stdout
+    );
+    assert!(run.stdout.contains("checked 1 scenes"), "{}", run.stdout);
+}
+
+#[test]
+fn failing_check_exits_1_and_names_the_failure_files() {
+    let dir = common::scratch("cli_reference", "fail");
+    let scene = reference_dir().join("cavalier.toml");
+    let index = format!(
+        "[[scene]]\nname = \"cavalier\"\nscene = '{}'\n",
+        scene.display()
+    );
+    std::fs::write(dir.join("index.toml"), index).unwrap();
+    // The reference of another scene: same size, different picture.
+    std::fs::copy(
+        reference_dir().join("cabinet.exr"),
+        dir.join("cavalier.exr"),
+    )
+    .unwrap();
+    let failures = dir.join("failures");
+    let args = [
+        "reference",
+        "--check",
+        "--dir",
+        &s(&dir),
+        "--failures",
+        &s(&failures),
+    ];
+    let run = imsynth(&args, &[]);
+    assert_code(&run, 1);
+    assert!(run.stdout.contains("FAIL    cavalier"), "{}", run.stdout);
+    assert!(run.stdout.contains("id: "), "{}", run.stdout);
+    assert!(
+        run.stdout.contains(&s(&failures.join("cavalier.heat.png"))),
+        "{}",
+        run.stdout
+    );
+    assert!(failures.join("cavalier.exr").exists());
+}
+
+#[test]
+fn update_from_cpu_is_refused_and_missing_set_is_74() {
+    let dir = common::scratch("cli_reference", "refuse");
+    std::fs::write(dir.join("index.toml"), "[[scene]]\nname = \"x\"\n").unwrap();
+    let args = [
+        "reference",
+        "--update",
+        "--backend",
+        "cpu",
+        "--dir",
+        &s(&dir),
+    ];
+    assert_fails(&imsynth(&args, &[]), 2, &["CPU backend"]);
+    let missing = dir.join("nothing");
+    assert_fails(
+        &imsynth(&["reference", "--check", "--dir", &s(&missing)], &[]),
+        74,
+        &["index.toml"],
+    );
+}
