@@ -143,7 +143,11 @@ fn terrains(sizes: &[u32]) {
         let generate = start.elapsed();
         let grid_triangles = 2 * (side - 1) * (side - 1);
         // (epsilon 2 on the 4097^2 grid needs over a million vertices; left out.)
-        let epsilons: &[f64] = if levels >= 12 { &[20.0, 10.0, 5.0] } else { &[20.0, 10.0, 5.0, 2.0] };
+        let epsilons: &[f64] = if levels >= 12 {
+            &[20.0, 10.0, 5.0]
+        } else {
+            &[20.0, 10.0, 5.0, 2.0]
+        };
         for &eps in epsilons {
             let start = Instant::now();
             let tin = greedy_tin(&field, eps, usize::MAX).expect("valid");

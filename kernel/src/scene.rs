@@ -94,44 +94,85 @@ impl Scene {
     /// # Errors
     /// The first problem found, naming the object or value.
     pub fn validate(&self) -> Result<(), SceneError> {
-        if self.width == 0 || self.height == 0 || self.width > MAX_IMAGE_SIDE || self.height > MAX_IMAGE_SIDE {
-            return Err(SceneError::ImageSize { width: self.width, height: self.height });
+        if self.width == 0
+            || self.height == 0
+            || self.width > MAX_IMAGE_SIDE
+            || self.height > MAX_IMAGE_SIDE
+        {
+            return Err(SceneError::ImageSize {
+                width: self.width,
+                height: self.height,
+            });
         }
-        let value = |what: &str, reason: &str| SceneError::Value { what: what.into(), reason: reason.into() };
+        let value = |what: &str, reason: &str| SceneError::Value {
+            what: what.into(),
+            reason: reason.into(),
+        };
         if !self.camera.view.is_finite() || !self.camera.projection.is_finite() {
             return Err(value("camera", "matrix is not finite"));
         }
         for (i, m) in self.materials.iter().enumerate() {
             if let Some(t) = m.texture {
                 let ok = self.textures.get(t as usize).is_some_and(|t| {
-                    t.width > 0 && t.height > 0 && t.texels.len() == t.width as usize * t.height as usize
+                    t.width > 0
+                        && t.height > 0
+                        && t.texels.len() == t.width as usize * t.height as usize
                 });
                 if !ok {
-                    return Err(value(&format!("material {i}"), &format!("texture {t} is missing or malformed")));
+                    return Err(value(
+                        &format!("material {i}"),
+                        &format!("texture {t} is missing or malformed"),
+                    ));
                 }
             }
         }
         for obj in &self.objects {
-            let mesh_err = |reason: String| SceneError::Mesh { object: obj.name.clone(), reason };
+            let mesh_err = |reason: String| SceneError::Mesh {
+                object: obj.name.clone(),
+                reason,
+            };
             let m = &obj.mesh;
             let n = m.positions.len();
             if m.normals.len() != n || m.uvs.len() != n {
-                return Err(mesh_err(format!("{n} positions but {} normals and {} uvs", m.normals.len(), m.uvs.len())));
+                return Err(mesh_err(format!(
+                    "{n} positions but {} normals and {} uvs",
+                    m.normals.len(),
+                    m.uvs.len()
+                )));
             }
             if m.materials.len() != m.triangles.len() {
-                return Err(mesh_err(format!("{} triangles but {} material indices", m.triangles.len(), m.materials.len())));
+                return Err(mesh_err(format!(
+                    "{} triangles but {} material indices",
+                    m.triangles.len(),
+                    m.materials.len()
+                )));
             }
             if !obj.transform.is_finite() {
                 return Err(mesh_err("transform is not finite".into()));
             }
-            if m.positions.iter().chain(&m.normals).any(|v| !v.is_finite()) || m.uvs.iter().any(|v| !v.is_finite()) {
+            if m.positions.iter().chain(&m.normals).any(|v| !v.is_finite())
+                || m.uvs.iter().any(|v| !v.is_finite())
+            {
                 return Err(mesh_err("vertex data is not finite".into()));
             }
-            if let Some(t) = m.triangles.iter().find(|t| t.iter().any(|&i| i as usize >= n)) {
-                return Err(mesh_err(format!("triangle {t:?} indexes past {n} vertices")));
+            if let Some(t) = m
+                .triangles
+                .iter()
+                .find(|t| t.iter().any(|&i| i as usize >= n))
+            {
+                return Err(mesh_err(format!(
+                    "triangle {t:?} indexes past {n} vertices"
+                )));
             }
-            if let Some(&mat) = m.materials.iter().find(|&&k| k as usize >= self.materials.len()) {
-                return Err(mesh_err(format!("material {mat} does not exist ({} defined)", self.materials.len())));
+            if let Some(&mat) = m
+                .materials
+                .iter()
+                .find(|&&k| k as usize >= self.materials.len())
+            {
+                return Err(mesh_err(format!(
+                    "material {mat} does not exist ({} defined)",
+                    self.materials.len()
+                )));
             }
         }
         Ok(())

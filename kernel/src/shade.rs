@@ -131,7 +131,10 @@ fn xyz(v: [f32; 4]) -> Vec3 {
 /// The ambient term `Ka Ia` of the course's model (IX.4).
 #[must_use]
 pub fn ambient_term(ambient: Vec3, m: &GpuMaterial) -> Lighting {
-    Lighting { diffuse: ambient * m.ka, specular: Vec3::ZERO }
+    Lighting {
+        diffuse: ambient * m.ka,
+        specular: Vec3::ZERO,
+    }
 }
 
 /// One light's term `att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)` (course IX.5-IX.6) at point
@@ -151,7 +154,10 @@ pub fn light_term(light: &GpuLight, m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) 
             return none;
         }
         let [c, lin, q, _] = light.attenuation_cutoff;
-        (d / dist, (1.0 / (c + lin * dist + q * dist * dist)).min(1.0))
+        (
+            d / dist,
+            (1.0 / (c + lin * dist + q * dist * dist)).min(1.0),
+        )
     };
     if light.kind == light_kind::SPOT {
         let cos_a = (-l).dot(xyz(light.direction));
@@ -167,24 +173,44 @@ pub fn light_term(light: &GpuLight, m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) 
     let ip = xyz(light.color) * att;
     let r = n * (2.0 * n_dot_l) - l;
     let r_dot_v = r.dot(v).max(0.0);
-    Lighting { diffuse: ip * (m.kd * n_dot_l), specular: ip * (m.ks * r_dot_v.powf(m.shininess)) }
+    Lighting {
+        diffuse: ip * (m.kd * n_dot_l),
+        specular: ip * (m.ks * r_dot_v.powf(m.shininess)),
+    }
 }
 
 /// The course's local illumination model (IX.4-IX.6):
 /// `I = Ka Ia + sum over lights of att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)`, the sum of
 /// [`ambient_term`] and every [`light_term`].
 #[must_use]
-pub fn illuminate(ambient: Vec3, lights: &[GpuLight], m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) -> Lighting {
+pub fn illuminate(
+    ambient: Vec3,
+    lights: &[GpuLight],
+    m: &GpuMaterial,
+    p: Vec3,
+    n: Vec3,
+    v: Vec3,
+) -> Lighting {
     lights.iter().fold(ambient_term(ambient, m), |acc, light| {
         let t = light_term(light, m, p, n, v);
-        Lighting { diffuse: acc.diffuse + t.diffuse, specular: acc.specular + t.specular }
+        Lighting {
+            diffuse: acc.diffuse + t.diffuse,
+            specular: acc.specular + t.specular,
+        }
     })
 }
 
 /// Bilinear texture lookup with repeat at `(u, v)`; texel `(i, j)` has its centre at
 /// `((i + 0.5) / w, (j + 0.5) / h)`, row 0 at v = 0.
 #[must_use]
-pub fn sample_bilinear(texels: &[[f32; 4]], offset: u32, width: u32, height: u32, u: f32, v: f32) -> Vec3 {
+pub fn sample_bilinear(
+    texels: &[[f32; 4]],
+    offset: u32,
+    width: u32,
+    height: u32,
+    u: f32,
+    v: f32,
+) -> Vec3 {
     let (w, h) = (width as i32, height as i32);
     let x = u * width as f32 - 0.5;
     let y = v * height as f32 - 0.5;
@@ -192,7 +218,10 @@ pub fn sample_bilinear(texels: &[[f32; 4]], offset: u32, width: u32, height: u32
     let (fx, fy) = (x - x0, y - y0);
     let wrap = |i: f32, n: i32| (i as i64).rem_euclid(i64::from(n)) as u32;
     let at = |i: u32, j: u32| {
-        let t = texels.get((offset + j * width + i) as usize).copied().unwrap_or([0.0; 4]);
+        let t = texels
+            .get((offset + j * width + i) as usize)
+            .copied()
+            .unwrap_or([0.0; 4]);
         Vec3::new(t[0], t[1], t[2])
     };
     let (i0, i1) = (wrap(x0, w), wrap(x0 + 1.0, w));

@@ -22,7 +22,10 @@ fn collect(dir: &Path, ext: &[&str], out: &mut Vec<PathBuf>) {
         let path = entry.path();
         if path.is_dir() {
             collect(&path, ext, out);
-        } else if path.extension().is_some_and(|e| ext.iter().any(|x| e == *x)) {
+        } else if path
+            .extension()
+            .is_some_and(|e| ext.iter().any(|x| e == *x))
+        {
             out.push(path);
         }
     }
@@ -34,8 +37,15 @@ fn collect(dir: &Path, ext: &[&str], out: &mut Vec<PathBuf>) {
 #[must_use]
 pub fn spirv_name(root: &Path, source: &Path) -> String {
     let rel = source.strip_prefix(root).unwrap_or(source);
-    let stem = if rel.extension().is_some_and(|e| e == "comp") { rel.with_extension("") } else { rel.to_path_buf() };
-    format!("{}.spv", stem.to_string_lossy().replace(['/', '\\', '.'], "_"))
+    let stem = if rel.extension().is_some_and(|e| e == "comp") {
+        rel.with_extension("")
+    } else {
+        rel.to_path_buf()
+    };
+    format!(
+        "{}.spv",
+        stem.to_string_lossy().replace(['/', '\\', '.'], "_")
+    )
 }
 
 /// Compiles every `*.comp` under `root` into `out_dir`. Returns the written SPIR-V paths, or
@@ -63,13 +73,19 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
         println!("cargo:rerun-if-changed={}", src.display());
         let text = fs::read_to_string(src).map_err(|e| format!("{}: {e}", src.display()))?;
         let mut options = shaderc::CompileOptions::new().map_err(|e| format!("shaderc: {e}"))?;
-        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
+        options.set_target_env(
+            shaderc::TargetEnv::Vulkan,
+            shaderc::EnvVersion::Vulkan1_2 as u32,
+        );
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         let common = common.clone();
         options.set_include_callback(move |requested, _ty, _from, _depth| {
             let path = common.join(requested);
             fs::read_to_string(&path)
-                .map(|content| shaderc::ResolvedInclude { resolved_name: path.to_string_lossy().into_owned(), content })
+                .map(|content| shaderc::ResolvedInclude {
+                    resolved_name: path.to_string_lossy().into_owned(),
+                    content,
+                })
                 .map_err(|e| format!("cannot include {}: {e}", path.display()))
         });
         let file_name = src.to_string_lossy();
@@ -80,7 +96,8 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
         match compiler.compile_into_spirv(&text, kind, &file_name, "main", Some(&options)) {
             Ok(artifact) => {
                 let spv = out_dir.join(spirv_name(root, src));
-                fs::write(&spv, artifact.as_binary_u8()).map_err(|e| format!("{}: {e}", spv.display()))?;
+                fs::write(&spv, artifact.as_binary_u8())
+                    .map_err(|e| format!("{}: {e}", spv.display()))?;
                 written.push(spv);
             }
             Err(e) => failures.push(e.to_string()),
@@ -100,19 +117,36 @@ mod tests {
     #[test]
     fn spirv_names_flatten_folders() {
         let root = Path::new("/s");
-        assert_eq!(spirv_name(root, Path::new("/s/zbuffer/vertex.comp")), "zbuffer_vertex.spv");
+        assert_eq!(
+            spirv_name(root, Path::new("/s/zbuffer/vertex.comp")),
+            "zbuffer_vertex.spv"
+        );
         assert_eq!(spirv_name(root, Path::new("/s/a/b/c.comp")), "a_b_c.spv");
-        assert_eq!(spirv_name(root, Path::new("/s/bench/driver.vert")), "bench_driver_vert.spv");
+        assert_eq!(
+            spirv_name(root, Path::new("/s/bench/driver.vert")),
+            "bench_driver_vert.spv"
+        );
     }
 
     #[test]
     fn compile_errors_name_the_file_and_line() {
         let dir = std::env::temp_dir().join(format!("imsynth-shaderbuild-{}", std::process::id()));
         fs::create_dir_all(dir.join("common")).expect("temp dir");
-        fs::write(dir.join("bad.comp"), "#version 460\nlayout(local_size_x = 1) in;\nvoid main() { undefined_call(); }\n").expect("write");
+        fs::write(
+            dir.join("bad.comp"),
+            "#version 460\nlayout(local_size_x = 1) in;\nvoid main() { undefined_call(); }\n",
+        )
+        .expect("write");
         let err = compile_tree(&dir, &dir).expect_err("the shader is invalid");
-        assert!(err.contains("bad.comp:3"), "message should give file and line: {err}");
-        fs::write(dir.join("bad.comp"), "#version 460\nlayout(local_size_x = 1) in;\nvoid main() {}\n").expect("write");
+        assert!(
+            err.contains("bad.comp:3"),
+            "message should give file and line: {err}"
+        );
+        fs::write(
+            dir.join("bad.comp"),
+            "#version 460\nlayout(local_size_x = 1) in;\nvoid main() {}\n",
+        )
+        .expect("write");
         let ok = compile_tree(&dir, &dir).expect("valid shader compiles");
         assert_eq!(ok.len(), 1);
         let bytes = fs::read(&ok[0]).expect("read spv");

@@ -8,15 +8,23 @@ use imsynth_vk::{Context, ContextOptions, Validation};
 /// pass quietly without one.
 #[must_use]
 pub fn gpu_context_with(validation: Validation) -> Context {
-    assert_ne!(validation, Validation::Off, "tests always run with validation");
+    assert_ne!(
+        validation,
+        Validation::Off,
+        "tests always run with validation"
+    );
     let options = ContextOptions {
         validation,
-        device: std::env::var("IMSYNTH_DEVICE").ok().filter(|s| !s.is_empty()),
+        device: std::env::var("IMSYNTH_DEVICE")
+            .ok()
+            .filter(|s| !s.is_empty()),
         ..ContextOptions::default()
     };
     match Context::new(&options) {
         Ok(ctx) => ctx,
-        Err(e) => panic!("GPU test needs a Vulkan device with validation layers (run tools/setup.sh): {e}"),
+        Err(e) => panic!(
+            "GPU test needs a Vulkan device with validation layers (run tools/setup.sh): {e}"
+        ),
     }
 }
 
@@ -48,10 +56,30 @@ use imsynth_kernel::shade::{Light, Material, ShadingMode};
 
 /// A perspective look-at camera with a vertical field of view in degrees.
 #[must_use]
-pub fn perspective_camera(eye: DVec3, target: DVec3, fov_deg: f64, width: u32, height: u32, near: f64, far: f64) -> Camera {
-    let view = look_at(eye, target, DVec3::Y).expect("valid look-at").matrix();
-    let projection = perspective_fov(fov_deg.to_radians(), f64::from(width) / f64::from(height), near, far).expect("valid perspective");
-    Camera { view, projection, parallel: false }
+pub fn perspective_camera(
+    eye: DVec3,
+    target: DVec3,
+    fov_deg: f64,
+    width: u32,
+    height: u32,
+    near: f64,
+    far: f64,
+) -> Camera {
+    let view = look_at(eye, target, DVec3::Y)
+        .expect("valid look-at")
+        .matrix();
+    let projection = perspective_fov(
+        fov_deg.to_radians(),
+        f64::from(width) / f64::from(height),
+        near,
+        far,
+    )
+    .expect("valid perspective");
+    Camera {
+        view,
+        projection,
+        parallel: false,
+    }
 }
 
 /// A mesh of independent triangles (flat normals, zero uvs, material 0).
@@ -74,7 +102,12 @@ pub fn triangle_soup(triangles: &[[Vec3; 3]]) -> Mesh {
 
 /// A scene of `objects` seen by `camera` with one directional and one point light.
 #[must_use]
-pub fn scene_with(camera: Camera, width: u32, height: u32, objects: Vec<(Mesh, ShadingMode)>) -> Scene {
+pub fn scene_with(
+    camera: Camera,
+    width: u32,
+    height: u32,
+    objects: Vec<(Mesh, ShadingMode)>,
+) -> Scene {
     Scene {
         width,
         height,
@@ -82,15 +115,27 @@ pub fn scene_with(camera: Camera, width: u32, height: u32, objects: Vec<(Mesh, S
         camera,
         ambient: Vec3::splat(0.2),
         lights: vec![
-            Light::Directional { direction: Vec3::new(-0.3, -1.0, -0.5), color: Vec3::splat(0.8) },
-            Light::Point { position: Vec3::new(2.0, 3.0, 4.0), color: Vec3::new(0.6, 0.5, 0.4), attenuation: [1.0, 0.05, 0.01] },
+            Light::Directional {
+                direction: Vec3::new(-0.3, -1.0, -0.5),
+                color: Vec3::splat(0.8),
+            },
+            Light::Point {
+                position: Vec3::new(2.0, 3.0, 4.0),
+                color: Vec3::new(0.6, 0.5, 0.4),
+                attenuation: [1.0, 0.05, 0.01],
+            },
         ],
         materials: vec![Material::default()],
         textures: Vec::new(),
         objects: objects
             .into_iter()
             .enumerate()
-            .map(|(i, (mesh, shading))| Object { name: format!("object{i}"), mesh, transform: DMat4::IDENTITY, shading })
+            .map(|(i, (mesh, shading))| Object {
+                name: format!("object{i}"),
+                mesh,
+                transform: DMat4::IDENTITY,
+                shading,
+            })
             .collect(),
         cull_backfaces: false,
     }
@@ -104,19 +149,33 @@ pub const COLOR_TOLERANCE: f32 = 2e-5;
 /// within [`COLOR_TOLERANCE`] (relative for depth).
 pub fn assert_framebuffers_match(gpu: &Framebuffer, cpu: &Framebuffer) {
     assert_eq!((gpu.width, gpu.height), (cpu.width, cpu.height));
-    let prim_diff = gpu.prim.iter().zip(&cpu.prim).filter(|(a, b)| a != b).count();
+    let prim_diff = gpu
+        .prim
+        .iter()
+        .zip(&cpu.prim)
+        .filter(|(a, b)| a != b)
+        .count();
     assert_eq!(prim_diff, 0, "prim differs on {prim_diff} pixels");
     assert_eq!(gpu.id, cpu.id, "object ids differ");
     for i in 0..gpu.len() {
         for c in 0..4 {
             let (g, r) = (gpu.color[i][c], cpu.color[i][c]);
-            assert!((g - r).abs() <= COLOR_TOLERANCE, "pixel {i} channel {c}: gpu {g} cpu {r}");
+            assert!(
+                (g - r).abs() <= COLOR_TOLERANCE,
+                "pixel {i} channel {c}: gpu {g} cpu {r}"
+            );
         }
         let (g, r) = (gpu.depth[i], cpu.depth[i]);
-        assert!(g == r || (g - r).abs() <= COLOR_TOLERANCE * r.abs().max(1.0), "pixel {i} depth: gpu {g} cpu {r}");
+        assert!(
+            g == r || (g - r).abs() <= COLOR_TOLERANCE * r.abs().max(1.0),
+            "pixel {i} depth: gpu {g} cpu {r}"
+        );
         for c in 0..3 {
             let (g, r) = (gpu.normal[i][c], cpu.normal[i][c]);
-            assert!((g - r).abs() <= COLOR_TOLERANCE, "pixel {i} normal {c}: gpu {g} cpu {r}");
+            assert!(
+                (g - r).abs() <= COLOR_TOLERANCE,
+                "pixel {i} normal {c}: gpu {g} cpu {r}"
+            );
         }
     }
 }

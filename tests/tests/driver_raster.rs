@@ -13,18 +13,49 @@ use imsynth_vk::zbuffer::ZBuffer;
 #[test]
 fn driver_rasterizer_agrees_with_compute_prim() {
     let ctx = gpu_context();
-    let cam = perspective_camera(DVec3::new(0.3, 0.4, 3.0), DVec3::ZERO, 50.0, 160, 120, 0.1, 50.0);
-    let scene = scene_with(cam, 160, 120, vec![(sphere(DVec3::ZERO, 1.0, 24, 32).expect("sphere"), ShadingMode::Phong)]);
+    let cam = perspective_camera(
+        DVec3::new(0.3, 0.4, 3.0),
+        DVec3::ZERO,
+        50.0,
+        160,
+        120,
+        0.1,
+        50.0,
+    );
+    let scene = scene_with(
+        cam,
+        160,
+        120,
+        vec![(
+            sphere(DVec3::ZERO, 1.0, 24, 32).expect("sphere"),
+            ShadingMode::Phong,
+        )],
+    );
     let p = prepare(&scene).expect("prepare");
     let driver = DriverRaster::new(&ctx).expect("pipeline");
-    let run = driver.run(&p.positions, &p.indices, &p.frame.view_proj, 160, 120, 3).expect("draw");
+    let run = driver
+        .run(&p.positions, &p.indices, &p.frame.view_proj, 160, 120, 3)
+        .expect("draw");
     assert_eq!(run.times_ns.len(), 3);
     assert!(run.times_ns.iter().all(|t| *t > 0.0), "{:?}", run.times_ns);
-    let compute = ZBuffer::new(&ctx).expect("zbuffer").render(&scene).expect("render").framebuffer;
+    let compute = ZBuffer::new(&ctx)
+        .expect("zbuffer")
+        .render(&scene)
+        .expect("render")
+        .framebuffer;
     let covered = compute.prim.iter().filter(|&&p| p != 0).count();
     assert!(covered > 5000, "{covered}");
-    let same = run.prim.iter().zip(&compute.prim).filter(|(a, b)| a == b).count();
+    let same = run
+        .prim
+        .iter()
+        .zip(&compute.prim)
+        .filter(|(a, b)| a == b)
+        .count();
     let share = same as f64 / run.prim.len() as f64;
-    assert!(share > 0.99, "driver and compute agree on {:.4} of pixels", share);
+    assert!(
+        share > 0.99,
+        "driver and compute agree on {:.4} of pixels",
+        share
+    );
     assert_no_validation_messages(&ctx);
 }

@@ -3,13 +3,17 @@
 //! written from Rust with a distinct word in every 32-bit slot, and writes the fields back in
 //! declaration order. Padding is skipped on purpose: only named fields are compared.
 
-use imsynth_kernel::raster::layout::{FrameParams, GpuLight, GpuMaterial, SetupTri, SubTri, TriInfo};
+use imsynth_kernel::raster::layout::{
+    FrameParams, GpuLight, GpuMaterial, SetupTri, SubTri, TriInfo,
+};
 use imsynth_tests::{assert_no_validation_messages, gpu_context};
 use imsynth_vk::{Batch, Buffer, ComputePipeline, MemoryLocation};
 
 /// A value whose every 32-bit word is distinct: word i holds `base + i`.
 fn numbered<T: bytemuck::Pod>(base: u32) -> T {
-    let words: Vec<u32> = (0..std::mem::size_of::<T>() as u32 / 4).map(|i| base + i).collect();
+    let words: Vec<u32> = (0..std::mem::size_of::<T>() as u32 / 4)
+        .map(|i| base + i)
+        .collect();
     bytemuck::pod_read_unaligned(bytemuck::cast_slice(&words))
 }
 
@@ -35,9 +39,19 @@ fn shared_structs_have_the_same_layout_in_glsl() {
         Buffer::from_slice(&ctx, "setups", &[setup]).expect("buffer"),
     ];
     let out = Buffer::new(&ctx, "words", 4096, MemoryLocation::GpuToCpu).expect("buffer");
-    let pipeline = ComputePipeline::new(&ctx, "test.layout", imsynth_vk::shaders::TEST_LAYOUT, 7, 0).expect("pipeline");
+    let pipeline =
+        ComputePipeline::new(&ctx, "test.layout", imsynth_vk::shaders::TEST_LAYOUT, 7, 0)
+            .expect("pipeline");
     let mut batch = Batch::new(&ctx, "layout").expect("batch");
-    batch.dispatch(&pipeline, &[&b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &out], &[], [1, 1, 1], "test.layout").expect("dispatch");
+    batch
+        .dispatch(
+            &pipeline,
+            &[&b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &out],
+            &[],
+            [1, 1, 1],
+            "test.layout",
+        )
+        .expect("dispatch");
     batch.submit().expect("submit");
 
     // Every field in declaration order; the pads of TriInfo, GpuLight and SubTri are fields in

@@ -344,7 +344,12 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
         Command::Diff(args) => crate::cli_diff::diff(args),
         Command::Reference(args) => crate::cli_reference::reference(args),
         Command::Mesh(args) => {
-            let triangles = crate::cli_mesh::mesh(&args.kind, &args.params, &args.out, std::path::Path::new(""))?;
+            let triangles = crate::cli_mesh::mesh(
+                &args.kind,
+                &args.params,
+                &args.out,
+                std::path::Path::new(""),
+            )?;
             println!("wrote {} ({triangles} triangles)", args.out.display());
             Ok(ExitStatus::Ok)
         }

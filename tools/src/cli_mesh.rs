@@ -24,10 +24,14 @@ pub fn object_toml(kind: &str, params: &[String]) -> Result<String, Error> {
             .ok_or_else(|| Error::Usage(format!("parameter '{p}' is not KEY=VALUE")))?;
         let key = key.trim();
         if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(Error::Usage(format!("parameter name '{key}' is not a field name")));
+            return Err(Error::Usage(format!(
+                "parameter name '{key}' is not a field name"
+            )));
         }
         if value.contains('\n') {
-            return Err(Error::Usage(format!("parameter '{key}' spans several lines")));
+            return Err(Error::Usage(format!(
+                "parameter '{key}' spans several lines"
+            )));
         }
         text.push_str(&format!("{key} = {}\n", value.trim()));
     }
@@ -45,9 +49,16 @@ fn toml_string(s: &str) -> String {
 pub fn mesh(kind: &str, params: &[String], out: &Path, base_dir: &Path) -> Result<usize, Error> {
     // A scene needs a camera; this one is never used (it comes after the object so error
     // lines count from the first parameter).
-    let text = format!("{}[camera]\nlook_at = {{ eye = [0, 0, 1], target = [0, 0, 0] }}\n", object_toml(kind, params)?);
+    let text = format!(
+        "{}[camera]\nlook_at = {{ eye = [0, 0, 1], target = [0, 0, 0] }}\n",
+        object_toml(kind, params)?
+    );
     let loaded = parse_scene(&text, Path::new(ORIGIN), base_dir, &Overrides::default())?;
-    let object = loaded.scene.objects.first().ok_or_else(|| Error::Internal("the object was not built".into()))?;
+    let object = loaded
+        .scene
+        .objects
+        .first()
+        .ok_or_else(|| Error::Internal("the object was not built".into()))?;
     let mesh = object.mesh.transformed(object.transform);
     write_obj(&mesh, out).map_err(|e| match e {
         ObjError::Io(f) => Error::File(f),
@@ -69,7 +80,10 @@ mod tests {
     #[test]
     fn malformed_parameters_are_usage_errors() {
         for bad in ["radius", "=3", "a.b=1", "x=1\n[image]"] {
-            assert!(matches!(object_toml("cube", &[bad.into()]), Err(Error::Usage(_))), "{bad}");
+            assert!(
+                matches!(object_toml("cube", &[bad.into()]), Err(Error::Usage(_))),
+                "{bad}"
+            );
         }
     }
 }

@@ -32,15 +32,34 @@ pub struct Batch<'c> {
     name: String,
 }
 
-fn barrier(ctx: &Context, cmd: vk::CommandBuffer, src: (vk::PipelineStageFlags, vk::AccessFlags), dst: (vk::PipelineStageFlags, vk::AccessFlags)) {
-    let mb = [vk::MemoryBarrier::default().src_access_mask(src.1).dst_access_mask(dst.1)];
+fn barrier(
+    ctx: &Context,
+    cmd: vk::CommandBuffer,
+    src: (vk::PipelineStageFlags, vk::AccessFlags),
+    dst: (vk::PipelineStageFlags, vk::AccessFlags),
+) {
+    let mb = [vk::MemoryBarrier::default()
+        .src_access_mask(src.1)
+        .dst_access_mask(dst.1)];
     // SAFETY: cmd is recording.
-    unsafe { ctx.device().cmd_pipeline_barrier(cmd, src.0, dst.0, vk::DependencyFlags::empty(), &mb, &[], &[]) };
+    unsafe {
+        ctx.device().cmd_pipeline_barrier(
+            cmd,
+            src.0,
+            dst.0,
+            vk::DependencyFlags::empty(),
+            &mb,
+            &[],
+            &[],
+        )
+    };
 }
 
 const COMPUTE_RW: (vk::PipelineStageFlags, vk::AccessFlags) = (
     vk::PipelineStageFlags::COMPUTE_SHADER,
-    vk::AccessFlags::from_raw(vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw()),
+    vk::AccessFlags::from_raw(
+        vk::AccessFlags::SHADER_READ.as_raw() | vk::AccessFlags::SHADER_WRITE.as_raw(),
+    ),
 );
 
 impl<'c> Batch<'c> {
@@ -65,15 +84,24 @@ impl<'c> Batch<'c> {
         // SAFETY: valid device and create infos throughout.
         unsafe {
             this.descriptor_pool = device
-                .create_descriptor_pool(&vk::DescriptorPoolCreateInfo::default().max_sets(MAX_DISPATCHES).pool_sizes(&sizes), None)
+                .create_descriptor_pool(
+                    &vk::DescriptorPoolCreateInfo::default()
+                        .max_sets(MAX_DISPATCHES)
+                        .pool_sizes(&sizes),
+                    None,
+                )
                 .vk("vkCreateDescriptorPool")?;
             this.query_pool = device
                 .create_query_pool(
-                    &vk::QueryPoolCreateInfo::default().query_type(vk::QueryType::TIMESTAMP).query_count(2 * MAX_DISPATCHES),
+                    &vk::QueryPoolCreateInfo::default()
+                        .query_type(vk::QueryType::TIMESTAMP)
+                        .query_count(2 * MAX_DISPATCHES),
                     None,
                 )
                 .vk("vkCreateQueryPool")?;
-            this.fence = device.create_fence(&vk::FenceCreateInfo::default(), None).vk("vkCreateFence")?;
+            this.fence = device
+                .create_fence(&vk::FenceCreateInfo::default(), None)
+                .vk("vkCreateFence")?;
             this.cmd = device
                 .allocate_command_buffers(
                     &vk::CommandBufferAllocateInfo::default()
@@ -83,7 +111,11 @@ impl<'c> Batch<'c> {
                 )
                 .vk("vkAllocateCommandBuffers")?[0];
             device
-                .begin_command_buffer(this.cmd, &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT))
+                .begin_command_buffer(
+                    this.cmd,
+                    &vk::CommandBufferBeginInfo::default()
+                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                )
                 .vk("vkBeginCommandBuffer")?;
             device.cmd_reset_query_pool(this.cmd, this.query_pool, 0, 2 * MAX_DISPATCHES);
         }
@@ -96,8 +128,20 @@ impl<'c> Batch<'c> {
     /// Fills `buffer` with the 32-bit `value`, then makes it visible to later dispatches.
     pub fn fill(&mut self, buffer: &Buffer<'_>, value: u32) {
         // SAFETY: cmd is recording; the buffer has TRANSFER_DST usage.
-        unsafe { self.ctx.device().cmd_fill_buffer(self.cmd, buffer.handle(), 0, vk::WHOLE_SIZE, value) };
-        barrier(self.ctx, self.cmd, (vk::PipelineStageFlags::TRANSFER, vk::AccessFlags::TRANSFER_WRITE), COMPUTE_RW);
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_fill_buffer(self.cmd, buffer.handle(), 0, vk::WHOLE_SIZE, value)
+        };
+        barrier(
+            self.ctx,
+            self.cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            COMPUTE_RW,
+        );
     }
 
     /// Records one dispatch of `pipeline` over `groups` workgroups with `buffers` bound to
@@ -107,32 +151,68 @@ impl<'c> Batch<'c> {
     /// # Errors
     /// Wrong binding or push-constant count, a dispatch or binding over the device limits,
     /// too many dispatches in one batch, or a failed Vulkan call.
-    pub fn dispatch(&mut self, pipeline: &ComputePipeline<'_>, buffers: &[&Buffer<'_>], push: &[u8], groups: [u32; 3], label: &str) -> Result<()> {
+    pub fn dispatch(
+        &mut self,
+        pipeline: &ComputePipeline<'_>,
+        buffers: &[&Buffer<'_>],
+        push: &[u8],
+        groups: [u32; 3],
+        label: &str,
+    ) -> Result<()> {
         let ctx = self.ctx;
-        let misuse = |reason: String| VkError::BufferUse { name: label.into(), reason };
+        let misuse = |reason: String| VkError::BufferUse {
+            name: label.into(),
+            reason,
+        };
         if buffers.len() != pipeline.bindings() as usize {
-            return Err(misuse(format!("{} buffers for {} bindings of {}", buffers.len(), pipeline.bindings(), pipeline.name())));
+            return Err(misuse(format!(
+                "{} buffers for {} bindings of {}",
+                buffers.len(),
+                pipeline.bindings(),
+                pipeline.name()
+            )));
         }
         if push.len() != pipeline.push_bytes() as usize {
-            return Err(misuse(format!("{} push-constant bytes for {}", push.len(), pipeline.push_bytes())));
+            return Err(misuse(format!(
+                "{} push-constant bytes for {}",
+                push.len(),
+                pipeline.push_bytes()
+            )));
         }
         if self.labels.len() as u32 >= MAX_DISPATCHES {
-            return Err(misuse(format!("more than {MAX_DISPATCHES} dispatches in batch '{}'", self.name)));
+            return Err(misuse(format!(
+                "more than {MAX_DISPATCHES} dispatches in batch '{}'",
+                self.name
+            )));
         }
         ctx.check_dispatch(label, groups)?;
         for b in buffers {
-            ctx.check_storage_range(&format!("binding of buffer '{}' in {label}", b.name()), b.size())?;
+            ctx.check_storage_range(
+                &format!("binding of buffer '{}' in {label}", b.name()),
+                b.size(),
+            )?;
         }
         let (handle, layout, set_layout) = pipeline.handles();
         let device = ctx.device();
         let layouts = [set_layout];
         // SAFETY: the pool has room for MAX_DISPATCHES sets (checked above).
         let set = unsafe {
-            device.allocate_descriptor_sets(&vk::DescriptorSetAllocateInfo::default().descriptor_pool(self.descriptor_pool).set_layouts(&layouts))
+            device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(self.descriptor_pool)
+                    .set_layouts(&layouts),
+            )
         }
         .vk("vkAllocateDescriptorSets")?[0];
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> =
-            buffers.iter().map(|b| [vk::DescriptorBufferInfo::default().buffer(b.handle()).offset(0).range(vk::WHOLE_SIZE)]).collect();
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+            .iter()
+            .map(|b| {
+                [vk::DescriptorBufferInfo::default()
+                    .buffer(b.handle())
+                    .offset(0)
+                    .range(vk::WHOLE_SIZE)]
+            })
+            .collect();
         let writes: Vec<_> = infos
             .iter()
             .enumerate()
@@ -150,15 +230,32 @@ impl<'c> Batch<'c> {
         unsafe {
             device.update_descriptor_sets(&writes, &[]);
             device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, handle);
-            device.cmd_bind_descriptor_sets(self.cmd, vk::PipelineBindPoint::COMPUTE, layout, 0, &[set], &[]);
+            device.cmd_bind_descriptor_sets(
+                self.cmd,
+                vk::PipelineBindPoint::COMPUTE,
+                layout,
+                0,
+                &[set],
+                &[],
+            );
             if !push.is_empty() {
                 device.cmd_push_constants(self.cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, push);
             }
-            device.cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::TOP_OF_PIPE, self.query_pool, query);
+            device.cmd_write_timestamp(
+                self.cmd,
+                vk::PipelineStageFlags::TOP_OF_PIPE,
+                self.query_pool,
+                query,
+            );
             if groups.iter().all(|&g| g > 0) {
                 device.cmd_dispatch(self.cmd, groups[0], groups[1], groups[2]);
             }
-            device.cmd_write_timestamp(self.cmd, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.query_pool, query + 1);
+            device.cmd_write_timestamp(
+                self.cmd,
+                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                self.query_pool,
+                query + 1,
+            );
         }
         ctx.end_label(self.cmd);
         barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW);
@@ -174,14 +271,27 @@ impl<'c> Batch<'c> {
     pub fn submit(self) -> Result<Vec<DispatchTime>> {
         let ctx = self.ctx;
         let device = ctx.device();
-        barrier(ctx, self.cmd, COMPUTE_RW, (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ));
+        barrier(
+            ctx,
+            self.cmd,
+            COMPUTE_RW,
+            (vk::PipelineStageFlags::HOST, vk::AccessFlags::HOST_READ),
+        );
         ctx.end_label(self.cmd);
         let (queue, _) = ctx.queue();
         let cmds = [self.cmd];
         // SAFETY: cmd is fully recorded; the fence is unsignalled.
         unsafe {
-            device.end_command_buffer(self.cmd).vk("vkEndCommandBuffer")?;
-            device.queue_submit(queue, &[vk::SubmitInfo::default().command_buffers(&cmds)], self.fence).vk("vkQueueSubmit")?;
+            device
+                .end_command_buffer(self.cmd)
+                .vk("vkEndCommandBuffer")?;
+            device
+                .queue_submit(
+                    queue,
+                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
+                    self.fence,
+                )
+                .vk("vkQueueSubmit")?;
         }
         let timeout = ctx.timeout();
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
@@ -189,7 +299,10 @@ impl<'c> Batch<'c> {
         match unsafe { device.wait_for_fences(&[self.fence], true, nanos) } {
             Ok(()) => {}
             Err(vk::Result::TIMEOUT) => {
-                return Err(VkError::Timeout { what: self.name.clone(), seconds: timeout.as_secs_f64() });
+                return Err(VkError::Timeout {
+                    what: self.name.clone(),
+                    seconds: timeout.as_secs_f64(),
+                });
             }
             Err(r) => return Err(VkError::call("vkWaitForFences", r)),
         }
@@ -198,7 +311,12 @@ impl<'c> Batch<'c> {
         if count > 0 {
             // SAFETY: every query in 0..count was written by the finished command buffer.
             unsafe {
-                device.get_query_pool_results(self.query_pool, 0, &mut ticks, vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT)
+                device.get_query_pool_results(
+                    self.query_pool,
+                    0,
+                    &mut ticks,
+                    vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
+                )
             }
             .vk("vkGetQueryPoolResults")?;
         }

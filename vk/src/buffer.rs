@@ -33,7 +33,13 @@ impl<'c> Buffer<'c> {
     ///
     /// # Errors
     /// As [`Buffer::new`].
-    pub fn with_usage(ctx: &'c Context, name: &str, size: u64, location: MemoryLocation, extra: vk::BufferUsageFlags) -> Result<Self> {
+    pub fn with_usage(
+        ctx: &'c Context,
+        name: &str,
+        size: u64,
+        location: MemoryLocation,
+        extra: vk::BufferUsageFlags,
+    ) -> Result<Self> {
         let size = size.max(4).next_multiple_of(4);
         ctx.check_allocation(&format!("buffer '{name}'"), size)?;
         let info = vk::BufferCreateInfo::default()
@@ -53,7 +59,10 @@ impl<'c> Buffer<'c> {
         let allocation = ctx
             .allocator()
             .lock()
-            .map_err(|_| VkError::BufferUse { name: name.into(), reason: "allocator lock poisoned".into() })
+            .map_err(|_| VkError::BufferUse {
+                name: name.into(),
+                reason: "allocator lock poisoned".into(),
+            })
             .and_then(|mut a| {
                 a.allocate(&AllocationCreateDesc {
                     name,
@@ -62,7 +71,11 @@ impl<'c> Buffer<'c> {
                     linear: true,
                     allocation_scheme: AllocationScheme::GpuAllocatorManaged,
                 })
-                .map_err(|source| VkError::Allocation { name: name.into(), size, source })
+                .map_err(|source| VkError::Allocation {
+                    name: name.into(),
+                    size,
+                    source,
+                })
             });
         let allocation = match allocation {
             Ok(a) => a,
@@ -72,7 +85,13 @@ impl<'c> Buffer<'c> {
                 return Err(e);
             }
         };
-        let mut this = Self { ctx, buffer, allocation: Some(allocation), size, name: name.into() };
+        let mut this = Self {
+            ctx,
+            buffer,
+            allocation: Some(allocation),
+            size,
+            name: name.into(),
+        };
         let alloc = this.allocation.as_ref().expect("set above");
         // SAFETY: memory and offset come from the allocator for these requirements.
         unsafe { device.bind_buffer_memory(buffer, alloc.memory(), alloc.offset()) }
@@ -103,11 +122,16 @@ impl<'c> Buffer<'c> {
             .allocation
             .as_mut()
             .and_then(Allocation::mapped_slice_mut)
-            .ok_or_else(|| VkError::BufferUse { name: name.clone(), reason: "not host-visible".into() })?;
-        let target = slice.get_mut(..bytes.len()).ok_or_else(|| VkError::BufferUse {
-            name,
-            reason: format!("{} bytes do not fit in {}", bytes.len(), self.size),
-        })?;
+            .ok_or_else(|| VkError::BufferUse {
+                name: name.clone(),
+                reason: "not host-visible".into(),
+            })?;
+        let target = slice
+            .get_mut(..bytes.len())
+            .ok_or_else(|| VkError::BufferUse {
+                name,
+                reason: format!("{} bytes do not fit in {}", bytes.len(), self.size),
+            })?;
         target.copy_from_slice(bytes);
         Ok(())
     }
@@ -121,7 +145,10 @@ impl<'c> Buffer<'c> {
             .allocation
             .as_ref()
             .and_then(Allocation::mapped_slice)
-            .ok_or_else(|| VkError::BufferUse { name: self.name.clone(), reason: "not host-visible".into() })?;
+            .ok_or_else(|| VkError::BufferUse {
+                name: self.name.clone(),
+                reason: "not host-visible".into(),
+            })?;
         let bytes = count * std::mem::size_of::<T>();
         let src = slice.get(..bytes).ok_or_else(|| VkError::BufferUse {
             name: self.name.clone(),
@@ -154,7 +181,9 @@ impl Drop for Buffer<'_> {
         // SAFETY: callers wait for the GPU work using this buffer before dropping it
         // (Batch::submit waits on its fence); the buffer belongs to this device.
         unsafe { self.ctx.device().destroy_buffer(self.buffer, None) };
-        if let (Some(allocation), Ok(mut allocator)) = (self.allocation.take(), self.ctx.allocator().lock()) {
+        if let (Some(allocation), Ok(mut allocator)) =
+            (self.allocation.take(), self.ctx.allocator().lock())
+        {
             let _ = allocator.free(allocation);
         }
     }

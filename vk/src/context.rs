@@ -54,7 +54,11 @@ pub struct ContextOptions {
 
 impl Default for ContextOptions {
     fn default() -> Self {
-        Self { validation: Validation::Off, device: None, timeout: Duration::from_secs(60) }
+        Self {
+            validation: Validation::Off,
+            device: None,
+            timeout: Duration::from_secs(60),
+        }
     }
 }
 
@@ -67,14 +71,22 @@ impl ContextOptions {
         let mut options = Self::default();
         if let Ok(v) = std::env::var("IMSYNTH_VALIDATION") {
             options.validation = Validation::parse(&v).ok_or_else(|| {
-                VkError::NoDevice(format!("IMSYNTH_VALIDATION={v} is not one of 0, 1, sync, gpu"))
+                VkError::NoDevice(format!(
+                    "IMSYNTH_VALIDATION={v} is not one of 0, 1, sync, gpu"
+                ))
             })?;
         }
-        options.device = std::env::var("IMSYNTH_DEVICE").ok().filter(|s| !s.is_empty());
+        options.device = std::env::var("IMSYNTH_DEVICE")
+            .ok()
+            .filter(|s| !s.is_empty());
         if let Ok(v) = std::env::var("IMSYNTH_TIMEOUT_S") {
-            let secs: f64 = v.parse().ok().filter(|s: &f64| s.is_finite() && *s > 0.0).ok_or_else(
-                || VkError::NoDevice(format!("IMSYNTH_TIMEOUT_S={v} is not a positive number")),
-            )?;
+            let secs: f64 = v
+                .parse()
+                .ok()
+                .filter(|s: &f64| s.is_finite() && *s > 0.0)
+                .ok_or_else(|| {
+                    VkError::NoDevice(format!("IMSYNTH_TIMEOUT_S={v} is not a positive number"))
+                })?;
             options.timeout = Duration::from_secs_f64(secs);
         }
         Ok(options)
@@ -113,7 +125,11 @@ pub struct DeviceInfo {
 
 impl std::fmt::Display for DeviceInfo {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{} ({}, driver {}, Vulkan {})", self.name, self.kind, self.driver, self.api_version)
+        write!(
+            f,
+            "{} ({}, driver {}, Vulkan {})",
+            self.name, self.kind, self.driver, self.api_version
+        )
     }
 }
 
@@ -135,12 +151,21 @@ pub struct Context {
 }
 
 fn version_string(v: u32) -> String {
-    format!("{}.{}.{}", vk::api_version_major(v), vk::api_version_minor(v), vk::api_version_patch(v))
+    format!(
+        "{}.{}.{}",
+        vk::api_version_major(v),
+        vk::api_version_minor(v),
+        vk::api_version_patch(v)
+    )
 }
 
 fn cstr_field(chars: &[c_char]) -> String {
     // SAFETY-free: Vulkan strings are NUL-terminated inside fixed arrays; stop at the NUL.
-    let bytes: Vec<u8> = chars.iter().take_while(|&&c| c != 0).map(|&c| c as u8).collect();
+    let bytes: Vec<u8> = chars
+        .iter()
+        .take_while(|&&c| c != 0)
+        .map(|&c| c as u8)
+        .collect();
     String::from_utf8_lossy(&bytes).into_owned()
 }
 
@@ -211,9 +236,10 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
     // SAFETY: plain enumeration calls on a loaded entry.
     let available_ext = unsafe { entry.enumerate_instance_extension_properties(None) }
         .vk("vkEnumerateInstanceExtensionProperties")?;
-    let has_debug_utils = available_ext
-        .iter()
-        .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == ash::ext::debug_utils::NAME));
+    let has_debug_utils = available_ext.iter().any(|e| {
+        e.extension_name_as_c_str()
+            .is_ok_and(|n| n == ash::ext::debug_utils::NAME)
+    });
     if has_debug_utils {
         extensions.push(ash::ext::debug_utils::NAME.as_ptr());
     }
@@ -221,7 +247,9 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
         // SAFETY: as above.
         let available = unsafe { entry.enumerate_instance_layer_properties() }
             .vk("vkEnumerateInstanceLayerProperties")?;
-        if !available.iter().any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER))
+        if !available
+            .iter()
+            .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER))
         {
             return Err(VkError::NoDevice(
                 "validation was asked for but VK_LAYER_KHRONOS_validation is not installed \
@@ -263,7 +291,12 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     // SAFETY: the instance is valid; it is destroyed right after.
     let result = unsafe { instance.enumerate_physical_devices() }
         .vk("vkEnumeratePhysicalDevices")
-        .map(|pds| pds.iter().enumerate().map(|(i, &pd)| describe(&instance, i, pd)).collect());
+        .map(|pds| {
+            pds.iter()
+                .enumerate()
+                .map(|(i, &pd)| describe(&instance, i, pd))
+                .collect()
+        });
     // SAFETY: no object created from this instance is alive.
     unsafe { instance.destroy_instance(None) };
     result
@@ -275,23 +308,39 @@ fn pick_device(
 ) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
     // SAFETY: valid instance.
     let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
-    let infos: Vec<_> = pds.iter().enumerate().map(|(i, &pd)| (pd, describe(instance, i, pd))).collect();
+    let infos: Vec<_> = pds
+        .iter()
+        .enumerate()
+        .map(|(i, &pd)| (pd, describe(instance, i, pd)))
+        .collect();
     if infos.is_empty() {
         return Err(VkError::NoDevice(
-            "the loader reports no physical device (install mesa-vulkan-drivers for lavapipe)".into(),
+            "the loader reports no physical device (install mesa-vulkan-drivers for lavapipe)"
+                .into(),
         ));
     }
-    let names = || infos.iter().map(|(_, d)| format!("{}: {}", d.index, d.name)).collect::<Vec<_>>().join(", ");
+    let names = || {
+        infos
+            .iter()
+            .map(|(_, d)| format!("{}: {}", d.index, d.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     match request {
         Some(req) => {
             let found = match req.parse::<usize>() {
                 Ok(i) => infos.get(i).cloned(),
                 Err(_) => {
                     let needle = req.to_lowercase();
-                    infos.iter().find(|(_, d)| d.name.to_lowercase().contains(&needle)).cloned()
+                    infos
+                        .iter()
+                        .find(|(_, d)| d.name.to_lowercase().contains(&needle))
+                        .cloned()
                 }
             };
-            found.ok_or_else(|| VkError::NoDevice(format!("no device matches '{req}' (have {})", names())))
+            found.ok_or_else(|| {
+                VkError::NoDevice(format!("no device matches '{req}' (have {})", names()))
+            })
         }
         None => Ok(infos
             .iter()
@@ -356,7 +405,9 @@ impl Context {
             unsafe { instance.get_physical_device_queue_family_properties(physical_device) };
         let queue_family = families
             .iter()
-            .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE) && f.timestamp_valid_bits > 0)
+            .position(|f| {
+                f.queue_flags.contains(vk::QueueFlags::COMPUTE) && f.timestamp_valid_bits > 0
+            })
             .ok_or(VkError::MissingFeature {
                 device: info.name.clone(),
                 feature: "a compute queue with timestampValidBits > 0",
@@ -368,10 +419,15 @@ impl Context {
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default()
             .shader_buffer_int64_atomics(true)
             .host_query_reset(true);
-        let base = vk::PhysicalDeviceFeatures::default().shader_int64(true).geometry_shader(info.geometry_shader);
-        let mut f2 = vk::PhysicalDeviceFeatures2::default().features(base).push_next(&mut f12);
-        let device_info =
-            vk::DeviceCreateInfo::default().queue_create_infos(&queue_info).push_next(&mut f2);
+        let base = vk::PhysicalDeviceFeatures::default()
+            .shader_int64(true)
+            .geometry_shader(info.geometry_shader);
+        let mut f2 = vk::PhysicalDeviceFeatures2::default()
+            .features(base)
+            .push_next(&mut f12);
+        let device_info = vk::DeviceCreateInfo::default()
+            .queue_create_infos(&queue_info)
+            .push_next(&mut f2);
         // SAFETY: the create info and its chain outlive the call.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }
             .vk("vkCreateDevice")?;
@@ -393,8 +449,14 @@ impl Context {
             buffer_device_address: false,
             allocation_sizes: gpu_allocator::AllocationSizes::default(),
         })
-        .map_err(|source| VkError::Allocation { name: "allocator".into(), size: 0, source })?;
-        let debug_device = debug.as_ref().map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
+        .map_err(|source| VkError::Allocation {
+            name: "allocator".into(),
+            size: 0,
+            source,
+        })?;
+        let debug_device = debug
+            .as_ref()
+            .map(|_| ash::ext::debug_utils::Device::new(&instance, &device));
         partial.defuse();
         Ok(Self {
             entry,
@@ -482,17 +544,27 @@ impl Context {
     /// Gives `handle` a debug name (shown by validation, RenderDoc, Nsight). No-op without
     /// debug utils.
     pub fn set_name<H: vk::Handle>(&self, handle: H, name: &str) {
-        let Some(debug) = &self.debug_device else { return };
-        let Ok(cname) = std::ffi::CString::new(name.replace('\0', " ")) else { return };
-        let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&cname);
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        let Ok(cname) = std::ffi::CString::new(name.replace('\0', " ")) else {
+            return;
+        };
+        let info = vk::DebugUtilsObjectNameInfoEXT::default()
+            .object_handle(handle)
+            .object_name(&cname);
         // SAFETY: the handle belongs to this device; naming failure is harmless and ignored.
         let _ = unsafe { debug.set_debug_utils_object_name(&info) };
     }
 
     /// Opens a debug label region on `cmd`.
     pub fn begin_label(&self, cmd: vk::CommandBuffer, name: &str) {
-        let Some(debug) = &self.debug_device else { return };
-        let Ok(cname) = std::ffi::CString::new(name.replace('\0', " ")) else { return };
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
+        let Ok(cname) = std::ffi::CString::new(name.replace('\0', " ")) else {
+            return;
+        };
         let label = vk::DebugUtilsLabelEXT::default().label_name(&cname);
         // SAFETY: cmd is recording on this device.
         unsafe { debug.cmd_begin_debug_utils_label(cmd, &label) };
@@ -500,7 +572,9 @@ impl Context {
 
     /// Closes the innermost debug label region on `cmd`.
     pub fn end_label(&self, cmd: vk::CommandBuffer) {
-        let Some(debug) = &self.debug_device else { return };
+        let Some(debug) = &self.debug_device else {
+            return;
+        };
         // SAFETY: paired with begin_label on the same command buffer.
         unsafe { debug.cmd_end_debug_utils_label(cmd) };
     }
@@ -527,12 +601,20 @@ impl Context {
     /// [`VkError::Limit`] naming the limit that `bytes` exceeds.
     pub fn check_allocation(&self, what: &str, bytes: u64) -> Result<()> {
         let checks = [
-            (self.info.max_memory_allocation_size, "maxMemoryAllocationSize"),
+            (
+                self.info.max_memory_allocation_size,
+                "maxMemoryAllocationSize",
+            ),
             (self.info.device_local_heap, "device-local heap size"),
         ];
         for (limit, limit_name) in checks {
             if limit > 0 && bytes > limit {
-                return Err(VkError::Limit { what: what.to_string(), value: bytes, limit, limit_name });
+                return Err(VkError::Limit {
+                    what: what.to_string(),
+                    value: bytes,
+                    limit,
+                    limit_name,
+                });
             }
         }
         Ok(())
@@ -543,7 +625,11 @@ impl Context {
     /// # Errors
     /// [`VkError::Limit`] for the first dimension over the limit.
     pub fn check_dispatch(&self, what: &str, groups: [u32; 3]) -> Result<()> {
-        for (axis, (&g, &limit)) in groups.iter().zip(&self.info.max_compute_work_group_count).enumerate() {
+        for (axis, (&g, &limit)) in groups
+            .iter()
+            .zip(&self.info.max_compute_work_group_count)
+            .enumerate()
+        {
             if g > limit {
                 return Err(VkError::Limit {
                     what: format!("{what} (workgroups along axis {axis})"),

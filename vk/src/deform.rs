@@ -71,8 +71,16 @@ impl<'c> DeformInputs<'c> {
     /// # Errors
     /// Allocation or a size over the device limits.
     pub fn new(ctx: &'c Context, stack: &GpuStack) -> crate::Result<Self> {
-        let records: &[GpuRecord] = if stack.records.is_empty() { &[bytemuck::Zeroable::zeroed()] } else { &stack.records };
-        let data: &[f32] = if stack.data.is_empty() { &[0.0] } else { &stack.data };
+        let records: &[GpuRecord] = if stack.records.is_empty() {
+            &[bytemuck::Zeroable::zeroed()]
+        } else {
+            &stack.records
+        };
+        let data: &[f32] = if stack.data.is_empty() {
+            &[0.0]
+        } else {
+            &stack.data
+        };
         Ok(Self {
             records: Buffer::from_slice(ctx, "deform.records", records)?,
             data: Buffer::from_slice(ctx, "deform.data", data)?,
@@ -90,7 +98,12 @@ pub struct DeformStage<'c> {
 
 /// A `u32` count, or the limit error.
 fn count_u32(what: &str, n: usize) -> crate::Result<u32> {
-    u32::try_from(n).map_err(|_| VkError::Limit { what: what.into(), value: n as u64, limit: u64::from(u32::MAX), limit_name: "u32 index" })
+    u32::try_from(n).map_err(|_| VkError::Limit {
+        what: what.into(),
+        value: n as u64,
+        limit: u64::from(u32::MAX),
+        limit_name: "u32 index",
+    })
 }
 
 impl<'c> DeformStage<'c> {
@@ -100,7 +113,10 @@ impl<'c> DeformStage<'c> {
     /// A failed Vulkan call.
     pub fn new(ctx: &'c Context) -> crate::Result<Self> {
         let push = u32::try_from(std::mem::size_of::<DeformPush>()).unwrap_or(u32::MAX);
-        Ok(Self { ctx, pipeline: ComputePipeline::new(ctx, "deform.apply", spirv!("deform_apply"), 4, push)? })
+        Ok(Self {
+            ctx,
+            pipeline: ComputePipeline::new(ctx, "deform.apply", spirv!("deform_apply"), 4, push)?,
+        })
     }
 
     /// Records the stage: the vertices of `target` deformed in place by records `records` of
@@ -110,21 +126,46 @@ impl<'c> DeformStage<'c> {
     /// # Errors
     /// Records or vertices out of the buffers' range, a dispatch or binding over the device
     /// limits.
-    pub fn record(&self, batch: &mut Batch<'_>, inputs: &DeformInputs<'_>, records: Range<u32>, target: &DeformTarget<'_, '_>) -> crate::Result<()> {
-        let DeformTarget { positions, normals, vertices } = target;
+    pub fn record(
+        &self,
+        batch: &mut Batch<'_>,
+        inputs: &DeformInputs<'_>,
+        records: Range<u32>,
+        target: &DeformTarget<'_, '_>,
+    ) -> crate::Result<()> {
+        let DeformTarget {
+            positions,
+            normals,
+            vertices,
+        } = target;
         let (normals, vertices) = (*normals, vertices.clone());
-        let misuse = |reason: String| VkError::BufferUse { name: "deform.apply".into(), reason };
+        let misuse = |reason: String| VkError::BufferUse {
+            name: "deform.apply".into(),
+            reason,
+        };
         if records.start > records.end || records.end > inputs.record_count {
-            return Err(misuse(format!("records {records:?} of {}", inputs.record_count)));
+            return Err(misuse(format!(
+                "records {records:?} of {}",
+                inputs.record_count
+            )));
         }
         let vertex_count = vertices.end.saturating_sub(vertices.start);
         let needed = 12 * u64::from(vertices.end);
-        if vertices.start > vertices.end || needed > positions.size() || normals.is_some_and(|n| needed > n.size()) {
-            return Err(misuse(format!("vertices {vertices:?} exceed the position or normal buffer")));
+        if vertices.start > vertices.end
+            || needed > positions.size()
+            || normals.is_some_and(|n| needed > n.size())
+        {
+            return Err(misuse(format!(
+                "vertices {vertices:?} exceed the position or normal buffer"
+            )));
         }
         let groups = vertex_count.div_ceil(WORKGROUP);
         let max_x = self.ctx.info().max_compute_work_group_count[0].max(1);
-        let grid = if groups <= max_x { [groups, 1, 1] } else { [max_x, groups.div_ceil(max_x), 1] };
+        let grid = if groups <= max_x {
+            [groups, 1, 1]
+        } else {
+            [max_x, groups.div_ceil(max_x), 1]
+        };
         let push = DeformPush {
             first_vertex: vertices.start,
             vertex_count,
@@ -135,7 +176,13 @@ impl<'c> DeformStage<'c> {
             pad: [0; 2],
         };
         let normal_buffer = normals.unwrap_or(&inputs.placeholder);
-        batch.dispatch(&self.pipeline, &[&inputs.records, &inputs.data, positions, normal_buffer], bytemuck::bytes_of(&push), grid, "deform.apply")
+        batch.dispatch(
+            &self.pipeline,
+            &[&inputs.records, &inputs.data, positions, normal_buffer],
+            bytemuck::bytes_of(&push),
+            grid,
+            "deform.apply",
+        )
     }
 
     /// Deforms packed `xyz` `positions` and `normals` (empty: none) with records `records` of
@@ -143,14 +190,21 @@ impl<'c> DeformStage<'c> {
     ///
     /// # Errors
     /// Allocation, limits, timeout or a failed Vulkan call.
-    pub fn run(&self, stack: &GpuStack, records: Range<u32>, positions: &[f32], normals: &[f32]) -> crate::Result<(Vec<f32>, Vec<f32>, Vec<DispatchTime>)> {
+    pub fn run(
+        &self,
+        stack: &GpuStack,
+        records: Range<u32>,
+        positions: &[f32],
+        normals: &[f32],
+    ) -> crate::Result<(Vec<f32>, Vec<f32>, Vec<DispatchTime>)> {
         let ctx = self.ctx;
         let count = positions.len() / 3;
         let vertex_count = count_u32("deformed vertex count", count)?;
         let has_normals = !normals.is_empty() && normals.len() == positions.len();
         let inputs = DeformInputs::new(ctx, stack)?;
         let bytes = (12 * count) as u64;
-        let mut position_buffer = Buffer::new(ctx, "deform.positions", bytes, MemoryLocation::GpuToCpu)?;
+        let mut position_buffer =
+            Buffer::new(ctx, "deform.positions", bytes, MemoryLocation::GpuToCpu)?;
         position_buffer.write(bytemuck::cast_slice(&positions[..3 * count]))?;
         let normal_buffer = if has_normals {
             let mut b = Buffer::new(ctx, "deform.normals", bytes, MemoryLocation::GpuToCpu)?;
@@ -160,7 +214,11 @@ impl<'c> DeformStage<'c> {
             None
         };
         let mut batch = Batch::new(ctx, "deform")?;
-        let target = DeformTarget { positions: &position_buffer, normals: normal_buffer.as_ref(), vertices: 0..vertex_count };
+        let target = DeformTarget {
+            positions: &position_buffer,
+            normals: normal_buffer.as_ref(),
+            vertices: 0..vertex_count,
+        };
         self.record(&mut batch, &inputs, records, &target)?;
         let timings = batch.submit()?;
         let out_positions = position_buffer.read(3 * count)?;
@@ -179,7 +237,12 @@ impl<'c> DeformStage<'c> {
 ///
 /// # Errors
 /// A bad stack or mesh, a stack the records cannot hold, or a Vulkan failure.
-pub fn deform_mesh_gpu(ctx: &Context, mesh: &Mesh, stack: &Stack, time: f64) -> Result<(Mesh, Vec<DispatchTime>), GpuDeformError> {
+pub fn deform_mesh_gpu(
+    ctx: &Context,
+    mesh: &Mesh,
+    stack: &Stack,
+    time: f64,
+) -> Result<(Mesh, Vec<DispatchTime>), GpuDeformError> {
     check_mesh(mesh)?;
     let gpu = GpuStack::new(&stack.at(time)?)?;
     let positions: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
@@ -188,7 +251,12 @@ pub fn deform_mesh_gpu(ctx: &Context, mesh: &Mesh, stack: &Stack, time: f64) -> 
     let records = 0..count_u32("deformation records", gpu.records.len())?;
     let (p, n, timings) = stage.run(&gpu, records, &positions, &normals)?;
     let mut deformed = mesh.clone();
-    for (dst, c) in deformed.positions.iter_mut().chain(deformed.normals.iter_mut()).zip(p.chunks_exact(3).chain(n.chunks_exact(3))) {
+    for (dst, c) in deformed
+        .positions
+        .iter_mut()
+        .chain(deformed.normals.iter_mut())
+        .zip(p.chunks_exact(3).chain(n.chunks_exact(3)))
+    {
         (dst.x, dst.y, dst.z) = (c[0], c[1], c[2]);
     }
     Ok((deformed, timings))

@@ -23,9 +23,18 @@ impl<'c> ComputePipeline<'c> {
     ///
     /// # Errors
     /// Malformed SPIR-V ([`VkError::Shader`]) or a failed Vulkan call.
-    pub fn new(ctx: &'c Context, name: &str, spirv: &[u8], bindings: u32, push_bytes: u32) -> Result<Self> {
-        let words = ash::util::read_spv(&mut std::io::Cursor::new(spirv))
-            .map_err(|e| VkError::Shader { name: name.into(), reason: e.to_string() })?;
+    pub fn new(
+        ctx: &'c Context,
+        name: &str,
+        spirv: &[u8],
+        bindings: u32,
+        push_bytes: u32,
+    ) -> Result<Self> {
+        let words =
+            ash::util::read_spv(&mut std::io::Cursor::new(spirv)).map_err(|e| VkError::Shader {
+                name: name.into(),
+                reason: e.to_string(),
+            })?;
         let device = ctx.device();
         let mut this = Self {
             ctx,
@@ -38,8 +47,10 @@ impl<'c> ComputePipeline<'c> {
             push_bytes,
         };
         // SAFETY: valid device; `words` is SPIR-V read with the right alignment.
-        this.module = unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None) }
-            .vk("vkCreateShaderModule")?;
+        this.module = unsafe {
+            device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(&words), None)
+        }
+        .vk("vkCreateShaderModule")?;
         let binding_list: Vec<_> = (0..bindings)
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -51,7 +62,10 @@ impl<'c> ComputePipeline<'c> {
             .collect();
         // SAFETY: as above.
         this.set_layout = unsafe {
-            device.create_descriptor_set_layout(&vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding_list), None)
+            device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding_list),
+                None,
+            )
         }
         .vk("vkCreateDescriptorSetLayout")?;
         let ranges = [vk::PushConstantRange::default()
@@ -64,15 +78,19 @@ impl<'c> ComputePipeline<'c> {
             layout_info = layout_info.push_constant_ranges(&ranges);
         }
         // SAFETY: as above.
-        this.layout = unsafe { device.create_pipeline_layout(&layout_info, None) }.vk("vkCreatePipelineLayout")?;
+        this.layout = unsafe { device.create_pipeline_layout(&layout_info, None) }
+            .vk("vkCreatePipelineLayout")?;
         let stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(this.module)
             .name(c"main");
-        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(this.layout)];
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(this.layout)];
         // SAFETY: as above.
-        this.pipeline = unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
-            .map_err(|(_, r)| VkError::call("vkCreateComputePipelines", r))?[0];
+        this.pipeline =
+            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
+                .map_err(|(_, r)| VkError::call("vkCreateComputePipelines", r))?[0];
         ctx.set_name(this.module, name);
         ctx.set_name(this.set_layout, name);
         ctx.set_name(this.layout, name);

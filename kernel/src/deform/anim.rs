@@ -24,6 +24,7 @@
 
 use glam::DVec3;
 
+use super::barr::{Bend, Pinch, Taper, Translation, Twist};
 use super::control::{BSpline, ControlFunction, Domain, Extension, Shape};
 use super::cylindrical::CylindricalFfd;
 use super::drag::{Falloff, PointDrag};
@@ -31,7 +32,6 @@ use super::enlt::{Enlt, EnltKind};
 use super::error::{finite, DeformError};
 use super::ffd::Ffd;
 use super::stack::{Deformation, ResolvedStack, Step};
-use super::barr::{Bend, Pinch, Taper, Translation, Twist};
 use super::Axis;
 use crate::mesh::Mesh;
 
@@ -59,7 +59,11 @@ impl Values<'_> {
             Param::Value(v) => finite(what, v),
             Param::Function(index) => match self.0.get(index) {
                 Some(&v) => finite(&format!("{what} (time function {index})"), v),
-                None => Err(DeformError::UnknownFunction { what: what.into(), index, count: self.0.len() }),
+                None => Err(DeformError::UnknownFunction {
+                    what: what.into(),
+                    index,
+                    count: self.0.len(),
+                }),
             },
         }
     }
@@ -69,7 +73,9 @@ impl Values<'_> {
     }
 
     fn point(&self, what: &str, p: [Param; 3]) -> Result<DVec3, DeformError> {
-        Ok(DVec3::from_array(self.all(what, &p)?.try_into().unwrap_or([f64::NAN; 3])))
+        Ok(DVec3::from_array(
+            self.all(what, &p)?.try_into().unwrap_or([f64::NAN; 3]),
+        ))
     }
 }
 
@@ -134,7 +140,10 @@ impl FunctionSpec {
     /// `shape` without a domain.
     #[must_use]
     pub fn new(shape: ShapeSpec) -> Self {
-        Self { shape, domain: None }
+        Self {
+            shape,
+            domain: None,
+        }
     }
 
     /// The constant `c`.
@@ -146,7 +155,14 @@ impl FunctionSpec {
     /// This function on `[min, max]` with `extension` outside.
     #[must_use]
     pub fn on(self, min: impl Into<Param>, max: impl Into<Param>, extension: Extension) -> Self {
-        Self { domain: Some(DomainSpec { min: min.into(), max: max.into(), extension }), ..self }
+        Self {
+            domain: Some(DomainSpec {
+                min: min.into(),
+                max: max.into(),
+                extension,
+            }),
+            ..self
+        }
     }
 
     /// Every [`Param`] of the function.
@@ -155,8 +171,19 @@ impl FunctionSpec {
             ShapeSpec::Constant(c) => vec![*c],
             ShapeSpec::Linear { intercept, slope } => vec![*intercept, *slope],
             ShapeSpec::Polynomial(c) => c.clone(),
-            ShapeSpec::Sine { amplitude, frequency, phase, shift } => vec![*amplitude, *frequency, *phase, *shift],
-            ShapeSpec::BSpline { values, ordinates, .. } => values.iter().chain(ordinates.iter().flatten()).copied().collect(),
+            ShapeSpec::Sine {
+                amplitude,
+                frequency,
+                phase,
+                shift,
+            } => vec![*amplitude, *frequency, *phase, *shift],
+            ShapeSpec::BSpline {
+                values, ordinates, ..
+            } => values
+                .iter()
+                .chain(ordinates.iter().flatten())
+                .copied()
+                .collect(),
         };
         out.extend(self.domain.iter().flat_map(|d| [d.min, d.max]));
         out
@@ -167,12 +194,27 @@ impl FunctionSpec {
         let v = |p: Param| values.get(what, p);
         let shape = match &self.shape {
             ShapeSpec::Constant(c) => Shape::Constant(v(*c)?),
-            ShapeSpec::Linear { intercept, slope } => Shape::Linear { intercept: v(*intercept)?, slope: v(*slope)? },
+            ShapeSpec::Linear { intercept, slope } => Shape::Linear {
+                intercept: v(*intercept)?,
+                slope: v(*slope)?,
+            },
             ShapeSpec::Polynomial(c) => Shape::Polynomial(values.all(what, c)?),
-            ShapeSpec::Sine { amplitude, frequency, phase, shift } => {
-                Shape::Sine { amplitude: v(*amplitude)?, frequency: v(*frequency)?, phase: v(*phase)?, shift: v(*shift)? }
-            }
-            ShapeSpec::BSpline { order, values: ys, ordinates } => {
+            ShapeSpec::Sine {
+                amplitude,
+                frequency,
+                phase,
+                shift,
+            } => Shape::Sine {
+                amplitude: v(*amplitude)?,
+                frequency: v(*frequency)?,
+                phase: v(*phase)?,
+                shift: v(*shift)?,
+            },
+            ShapeSpec::BSpline {
+                order,
+                values: ys,
+                ordinates,
+            } => {
                 let ys = values.all(what, ys)?;
                 Shape::BSpline(match ordinates {
                     Some([o0, o1]) => BSpline::with_ordinates(*order, ys, [v(*o0)?, v(*o1)?])?,
@@ -181,7 +223,11 @@ impl FunctionSpec {
             }
         };
         let domain = match self.domain {
-            Some(d) => Some(Domain { min: v(d.min)?, max: v(d.max)?, extension: d.extension }),
+            Some(d) => Some(Domain {
+                min: v(d.min)?,
+                max: v(d.max)?,
+                extension: d.extension,
+            }),
             None => None,
         };
         let f = ControlFunction { shape, domain };
@@ -228,7 +274,11 @@ impl MasterClock {
     /// No frames, or a time not finite.
     pub fn new(frames: u32, start: f64, end: f64) -> Result<Self, DeformError> {
         if frames == 0 {
-            return Err(DeformError::InvalidCount { what: "master clock frames".into(), requirement: "at least 1".into(), value: 0 });
+            return Err(DeformError::InvalidCount {
+                what: "master clock frames".into(),
+                requirement: "at least 1".into(),
+                value: 0,
+            });
         }
         finite("master clock start", start)?;
         finite("master clock end", end)?;
@@ -371,7 +421,10 @@ impl EntrySpec {
     /// An entry without actualization (thesis A.4.1 uses NO throughout).
     #[must_use]
     pub fn new(deformation: DeformationSpec) -> Self {
-        Self { deformation, actualize: false }
+        Self {
+            deformation,
+            actualize: false,
+        }
     }
 }
 
@@ -394,15 +447,24 @@ impl Stack {
         let n = self.functions.len();
         let mut deps = Vec::with_capacity(n);
         for (i, tf) in self.functions.iter().enumerate() {
-            let mut d: Vec<usize> = tf.function.params().into_iter().filter_map(|p| match p {
-                Param::Function(j) => Some(j),
-                Param::Value(_) => None,
-            }).collect();
+            let mut d: Vec<usize> = tf
+                .function
+                .params()
+                .into_iter()
+                .filter_map(|p| match p {
+                    Param::Function(j) => Some(j),
+                    Param::Value(_) => None,
+                })
+                .collect();
             if let Input::Function(j) = tf.input {
                 d.push(j);
             }
             if let Some(&index) = d.iter().find(|&&j| j >= n) {
-                return Err(DeformError::UnknownFunction { what: format!("time function {i}"), index, count: n });
+                return Err(DeformError::UnknownFunction {
+                    what: format!("time function {i}"),
+                    index,
+                    count: n,
+                });
             }
             deps.push(d);
         }
@@ -449,19 +511,43 @@ fn resolve_entries(entries: &[EntrySpec], values: &Values<'_>) -> Result<Vec<Ste
     entries
         .iter()
         .enumerate()
-        .map(|(i, e)| Ok(Step { deformation: resolve(&e.deformation, i, values)?, actualize: e.actualize }))
+        .map(|(i, e)| {
+            Ok(Step {
+                deformation: resolve(&e.deformation, i, values)?,
+                actualize: e.actualize,
+            })
+        })
         .collect()
 }
 
-fn resolve(spec: &DeformationSpec, i: usize, values: &Values<'_>) -> Result<Deformation, DeformError> {
+fn resolve(
+    spec: &DeformationSpec,
+    i: usize,
+    values: &Values<'_>,
+) -> Result<Deformation, DeformError> {
     let name = |what: &str| format!("entry {i} {what}");
     let f = |spec: &FunctionSpec, what: &str| spec.resolve(&name(what), values);
     let v = |p: Param, what: &str| values.get(&name(what), p);
-    let control_stack = |control: &[EntrySpec]| ResolvedStack::new(resolve_entries(control, values)?);
+    let control_stack =
+        |control: &[EntrySpec]| ResolvedStack::new(resolve_entries(control, values)?);
     Ok(match spec {
-        DeformationSpec::Taper { axis, f: ff, g } => Deformation::Taper(Taper { axis: *axis, f: f(ff, "taper f")?, g: f(g, "taper g")? }),
-        DeformationSpec::Twist { axis, f: ff } => Deformation::Twist(Twist { axis: *axis, f: f(ff, "twist f")? }),
-        DeformationSpec::Bend { selection, application, ymin, ymax, y0, k } => Deformation::Bend(Bend {
+        DeformationSpec::Taper { axis, f: ff, g } => Deformation::Taper(Taper {
+            axis: *axis,
+            f: f(ff, "taper f")?,
+            g: f(g, "taper g")?,
+        }),
+        DeformationSpec::Twist { axis, f: ff } => Deformation::Twist(Twist {
+            axis: *axis,
+            f: f(ff, "twist f")?,
+        }),
+        DeformationSpec::Bend {
+            selection,
+            application,
+            ymin,
+            ymax,
+            y0,
+            k,
+        } => Deformation::Bend(Bend {
             selection: *selection,
             application: *application,
             ymin: v(*ymin, "bend ymin")?,
@@ -469,29 +555,56 @@ fn resolve(spec: &DeformationSpec, i: usize, values: &Values<'_>) -> Result<Defo
             y0: v(*y0, "bend y0")?,
             k: v(*k, "bend k")?,
         }),
-        DeformationSpec::Translation { axis, f: ff, g } => {
-            Deformation::Translation(Translation { axis: *axis, f: f(ff, "translation f")?, g: f(g, "translation g")? })
-        }
-        DeformationSpec::Pinch { axis, zmin, zmax, f: ff } => Deformation::Pinch(Pinch {
+        DeformationSpec::Translation { axis, f: ff, g } => Deformation::Translation(Translation {
+            axis: *axis,
+            f: f(ff, "translation f")?,
+            g: f(g, "translation g")?,
+        }),
+        DeformationSpec::Pinch {
+            axis,
+            zmin,
+            zmax,
+            f: ff,
+        } => Deformation::Pinch(Pinch {
             axis: *axis,
             zmin: v(*zmin, "pinch zmin")?,
             zmax: v(*zmax, "pinch zmax")?,
             f: f(ff, "pinch f")?,
         }),
-        DeformationSpec::Enlt { kind, selection, application, f: ff } => {
-            Deformation::Enlt(Enlt { kind: *kind, selection: *selection, application: *application, f: f(ff, "ENLT f")? })
-        }
-        DeformationSpec::PointDrag { a, target, radius, falloff } => Deformation::PointDrag(PointDrag {
+        DeformationSpec::Enlt {
+            kind,
+            selection,
+            application,
+            f: ff,
+        } => Deformation::Enlt(Enlt {
+            kind: *kind,
+            selection: *selection,
+            application: *application,
+            f: f(ff, "ENLT f")?,
+        }),
+        DeformationSpec::PointDrag {
+            a,
+            target,
+            radius,
+            falloff,
+        } => Deformation::PointDrag(PointDrag {
             a: values.point(&name("drag A"), *a)?,
             target: values.point(&name("drag A'"), *target)?,
             radius: v(*radius, "drag radius")?,
             falloff: match falloff {
                 FalloffSpec::Uniform => Falloff::Uniform,
-                FalloffSpec::Convergent { u, v: e } => Falloff::Convergent { u: v(*u, "drag u")?, v: v(*e, "drag v")? },
+                FalloffSpec::Convergent { u, v: e } => Falloff::Convergent {
+                    u: v(*u, "drag u")?,
+                    v: v(*e, "drag v")?,
+                },
             },
         }),
-        DeformationSpec::Ffd { lattice, control } => Deformation::Ffd(lattice.deformed_by(&control_stack(control)?)?),
-        DeformationSpec::CylindricalFfd { grid, control } => Deformation::CylindricalFfd(grid.deformed_by(&control_stack(control)?)?),
+        DeformationSpec::Ffd { lattice, control } => {
+            Deformation::Ffd(lattice.deformed_by(&control_stack(control)?)?)
+        }
+        DeformationSpec::CylindricalFfd { grid, control } => {
+            Deformation::CylindricalFfd(grid.deformed_by(&control_stack(control)?)?)
+        }
     })
 }
 
@@ -531,16 +644,25 @@ impl Hierarchy {
     /// # Errors
     /// A node or parent index out of range, parent links in a cycle, or a bad stack.
     pub fn at(&self, node: usize, time: f64) -> Result<ResolvedStack, DeformError> {
-        let this = self.nodes.get(node).ok_or(DeformError::Hierarchy { node, reason: "no such node" })?;
+        let this = self.nodes.get(node).ok_or(DeformError::Hierarchy {
+            node,
+            reason: "no such node",
+        })?;
         let mut chain = this.stack.at(time)?;
         let mut current = this;
         let mut hops = 0;
         while let Some(parent) = current.parent {
             hops += 1;
             if hops > self.nodes.len() {
-                return Err(DeformError::Hierarchy { node, reason: "parent links form a cycle" });
+                return Err(DeformError::Hierarchy {
+                    node,
+                    reason: "parent links form a cycle",
+                });
             }
-            current = self.nodes.get(parent).ok_or(DeformError::Hierarchy { node, reason: "parent index out of range" })?;
+            current = self.nodes.get(parent).ok_or(DeformError::Hierarchy {
+                node,
+                reason: "parent index out of range",
+            })?;
             let inherited = current.stack.at(time)?;
             chain = chain.then(match this.extension {
                 Some(e) => inherited.extended(e),

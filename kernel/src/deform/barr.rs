@@ -196,7 +196,14 @@ impl Bend {
     /// The course's bend: region along `y`, curling towards `+z` for `k > 0`.
     #[must_use]
     pub fn new(ymin: f64, ymax: f64, y0: f64, k: f64) -> Self {
-        Self { selection: Axis::Y, application: Axis::Z, ymin, ymax, y0, k }
+        Self {
+            selection: Axis::Y,
+            application: Axis::Z,
+            ymin,
+            ymax,
+            y0,
+            k,
+        }
     }
 
     /// Checks the numbers and the axes.
@@ -204,7 +211,12 @@ impl Bend {
     /// # Errors
     /// A number not finite, `ymin > ymax`, or equal selection and application axes.
     pub fn validate(&self) -> Result<(), DeformError> {
-        for (what, v) in [("bend ymin", self.ymin), ("bend ymax", self.ymax), ("bend y0", self.y0), ("bend k", self.k)] {
+        for (what, v) in [
+            ("bend ymin", self.ymin),
+            ("bend ymax", self.ymax),
+            ("bend y0", self.y0),
+            ("bend k", self.k),
+        ] {
             finite(what, v)?;
         }
         if self.ymin > self.ymax {
@@ -240,7 +252,12 @@ impl Bend {
         let d = y_hat - self.y0;
         let theta = self.k * d;
         let (sin, cos) = theta.sin_cos();
-        (sin, cos, d * sinc(theta), d * (0.5 * theta).sin() * sinc(0.5 * theta))
+        (
+            sin,
+            cos,
+            d * sinc(theta),
+            d * (0.5 * theta).sin() * sinc(0.5 * theta),
+        )
     }
 }
 
@@ -287,7 +304,10 @@ impl SelectionMap for Bend {
             return finite_point(p);
         }
         let [_, y, z] = self.frame();
-        let (ta, tb) = (self.k * (self.ymin - self.y0), self.k * (self.ymax - self.y0));
+        let (ta, tb) = (
+            self.k * (self.ymin - self.y0),
+            self.k * (self.ymax - self.y0),
+        );
         let (lo, hi) = (ta.min(tb), ta.max(tb));
         if !(hi - lo < std::f64::consts::PI) {
             return None;
@@ -307,7 +327,9 @@ impl SelectionMap for Bend {
         let mut q = p;
         q[y] = y_hat + cos * dy + sin * p[z] - s_k;
         q[z] = cos * p[z] - sin * dy + c_k;
-        (1.0 - self.k * q[z] > 0.0).then_some(q).and_then(finite_point)
+        (1.0 - self.k * q[z] > 0.0)
+            .then_some(q)
+            .and_then(finite_point)
     }
 }
 

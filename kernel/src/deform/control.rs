@@ -72,7 +72,11 @@ impl BSpline {
     /// An order outside 2..=4, fewer values than the order, or a value not finite.
     pub fn new(order: usize, values: Vec<f64>) -> Result<Self, DeformError> {
         if !BSPLINE_ORDERS.contains(&order) {
-            return Err(DeformError::InvalidCount { what: "B-spline order".into(), requirement: "2, 3 or 4".into(), value: order });
+            return Err(DeformError::InvalidCount {
+                what: "B-spline order".into(),
+                requirement: "2, 3 or 4".into(),
+                value: order,
+            });
         }
         if values.len() < order {
             return Err(DeformError::InvalidCount {
@@ -97,7 +101,11 @@ impl BSpline {
     ///
     /// # Errors
     /// As [`BSpline::new`], or an ordinate not finite.
-    pub fn with_ordinates(order: usize, values: Vec<f64>, ordinates: [f64; 2]) -> Result<Self, DeformError> {
+    pub fn with_ordinates(
+        order: usize,
+        values: Vec<f64>,
+        ordinates: [f64; 2],
+    ) -> Result<Self, DeformError> {
         let [o0, o1] = ordinates;
         finite("minimum ordinate", o0)?;
         finite("maximum ordinate", o1)?;
@@ -170,7 +178,10 @@ impl BSpline {
         let y = &self.values[mu - p..=mu];
         let value = (0..=p).map(|r| basis[r] * y[r]).sum();
         let slope = (0..p)
-            .map(|r| lower[r] * (p as f64) * (y[r + 1] - y[r]) / (self.knot(mu + r + 1) - self.knot(mu + r + 1 - p)))
+            .map(|r| {
+                lower[r] * (p as f64) * (y[r + 1] - y[r])
+                    / (self.knot(mu + r + 1) - self.knot(mu + r + 1 - p))
+            })
             .sum();
         (value, slope)
     }
@@ -197,12 +208,20 @@ impl BSpline {
             let at = |w: f64| self.span_eval(mu, u0 + w * (u1 - u0));
             let (d0, dm, d1) = (at(0.0).1, at(0.5).1, at(1.0).1);
             // d(w) = a w^2 + b w + c through (0, d0), (1/2, dm), (1, d1).
-            let (a, b, c) = (2.0 * d0 - 4.0 * dm + 2.0 * d1, -3.0 * d0 + 4.0 * dm - d1, d0);
+            let (a, b, c) = (
+                2.0 * d0 - 4.0 * dm + 2.0 * d1,
+                -3.0 * d0 + 4.0 * dm - d1,
+                d0,
+            );
             let mut candidates = vec![0.0, 1.0];
             let disc = b * b - 4.0 * a * c;
             if disc >= 0.0 {
                 let q = -0.5 * (b + disc.sqrt().copysign(b));
-                candidates.extend([q / a, c / q].into_iter().filter(|w| w.is_finite() && *w > 0.0 && *w < 1.0));
+                candidates.extend(
+                    [q / a, c / q]
+                        .into_iter()
+                        .filter(|w| w.is_finite() && *w > 0.0 && *w < 1.0),
+                );
             }
             for w in candidates {
                 let v = at(w).0;
@@ -250,10 +269,21 @@ impl Shape {
         match self {
             Self::Constant(c) => (*c, 0.0),
             Self::Linear { intercept, slope } => (intercept + slope * tau, *slope),
-            Self::Polynomial(c) => c.iter().rev().fold((0.0, 0.0), |(v, d), &ci| (v * tau + ci, d * tau + v)),
-            Self::Sine { amplitude, frequency, phase, shift } => {
+            Self::Polynomial(c) => c
+                .iter()
+                .rev()
+                .fold((0.0, 0.0), |(v, d), &ci| (v * tau + ci, d * tau + v)),
+            Self::Sine {
+                amplitude,
+                frequency,
+                phase,
+                shift,
+            } => {
                 let arg = frequency * (theta_per_tau * tau) + phase;
-                (amplitude * arg.sin() + shift, amplitude * frequency * theta_per_tau * arg.cos())
+                (
+                    amplitude * arg.sin() + shift,
+                    amplitude * frequency * theta_per_tau * arg.cos(),
+                )
             }
             Self::BSpline(b) => b.eval(tau),
         }
@@ -264,11 +294,18 @@ impl Shape {
         let check = |name: &str, v: f64| finite(&format!("{what}: {name}"), v).map(|_| ());
         match self {
             Self::Constant(c) => check("constant", *c),
-            Self::Linear { intercept, slope } => check("intercept", *intercept).and(check("slope", *slope)),
-            Self::Polynomial(c) => c.iter().try_for_each(|&v| check("coefficient", v)),
-            Self::Sine { amplitude, frequency, phase, shift } => {
-                [*amplitude, *frequency, *phase, *shift].iter().try_for_each(|&v| check("sine parameter", v))
+            Self::Linear { intercept, slope } => {
+                check("intercept", *intercept).and(check("slope", *slope))
             }
+            Self::Polynomial(c) => c.iter().try_for_each(|&v| check("coefficient", v)),
+            Self::Sine {
+                amplitude,
+                frequency,
+                phase,
+                shift,
+            } => [*amplitude, *frequency, *phase, *shift]
+                .iter()
+                .try_for_each(|&v| check("sine parameter", v)),
             // Validated by its constructor.
             Self::BSpline(_) => Ok(()),
         }
@@ -290,7 +327,10 @@ impl ControlFunction {
     /// `shape` with `tau = x` (no domain).
     #[must_use]
     pub fn new(shape: Shape) -> Self {
-        Self { shape, domain: None }
+        Self {
+            shape,
+            domain: None,
+        }
     }
 
     /// The constant `c`.
@@ -308,14 +348,24 @@ impl ControlFunction {
     /// This function on the domain `[min, max]` with `extension` outside.
     #[must_use]
     pub fn on(self, min: f64, max: f64, extension: Extension) -> Self {
-        Self { domain: Some(Domain { min, max, extension }), ..self }
+        Self {
+            domain: Some(Domain {
+                min,
+                max,
+                extension,
+            }),
+            ..self
+        }
     }
 
     /// This function with its domain's extension replaced (no change without a domain), as a
     /// child object of a hierarchy extends its parent's functions (thesis 2.4.2).
     #[must_use]
     pub fn extended(&self, extension: Extension) -> Self {
-        Self { shape: self.shape.clone(), domain: self.domain.map(|d| Domain { extension, ..d }) }
+        Self {
+            shape: self.shape.clone(),
+            domain: self.domain.map(|d| Domain { extension, ..d }),
+        }
     }
 
     /// Value and derivative `(f(x), f'(x))`.
@@ -387,14 +437,25 @@ mod tests {
             v().prop_map(Shape::Constant),
             (v(), v()).prop_map(|(intercept, slope)| Shape::Linear { intercept, slope }),
             prop::collection::vec(v(), 0..6).prop_map(Shape::Polynomial),
-            (v(), 0.1..3.0_f64, v(), v()).prop_map(|(amplitude, frequency, phase, shift)| Shape::Sine { amplitude, frequency, phase, shift }),
+            (v(), 0.1..3.0_f64, v(), v()).prop_map(|(amplitude, frequency, phase, shift)| {
+                Shape::Sine {
+                    amplitude,
+                    frequency,
+                    phase,
+                    shift,
+                }
+            }),
             (2..=4_usize, prop::collection::vec(v(), 4..10))
                 .prop_map(|(k, values)| Shape::BSpline(BSpline::new(k, values).expect("valid"))),
         ]
     }
 
     fn extension() -> impl Strategy<Value = Extension> {
-        prop_oneof![Just(Extension::Clamp), Just(Extension::Analytic), Just(Extension::Tangent)]
+        prop_oneof![
+            Just(Extension::Clamp),
+            Just(Extension::Analytic),
+            Just(Extension::Tangent)
+        ]
     }
 
     proptest! {
@@ -498,18 +559,37 @@ mod tests {
     #[test]
     fn bad_functions_are_rejected() {
         assert!(BSpline::new(1, vec![1.0, 2.0]).is_err() && BSpline::new(5, vec![0.0; 8]).is_err());
-        assert!(BSpline::new(4, vec![0.0; 3]).is_err() && BSpline::new(2, vec![0.0, f64::NAN]).is_err());
+        assert!(
+            BSpline::new(4, vec![0.0; 3]).is_err() && BSpline::new(2, vec![0.0, f64::NAN]).is_err()
+        );
         assert!(BSpline::with_ordinates(2, vec![0.0, 1.0], [0.0, f64::INFINITY]).is_err());
         assert!(ControlFunction::constant(f64::NAN).validate("f").is_err());
-        assert!(ControlFunction::constant(1.0).on(1.0, 1.0, Extension::Clamp).validate("f").is_err());
-        assert!(ControlFunction::constant(1.0).on(2.0, 1.0, Extension::Clamp).validate("f").is_err());
-        assert!(ControlFunction::constant(1.0).on(0.0, f64::NAN, Extension::Clamp).validate("f").is_err());
-        assert!(ControlFunction::linear(0.0, 1.0).on(-1.0, 1.0, Extension::Tangent).validate("f").is_ok());
+        assert!(ControlFunction::constant(1.0)
+            .on(1.0, 1.0, Extension::Clamp)
+            .validate("f")
+            .is_err());
+        assert!(ControlFunction::constant(1.0)
+            .on(2.0, 1.0, Extension::Clamp)
+            .validate("f")
+            .is_err());
+        assert!(ControlFunction::constant(1.0)
+            .on(0.0, f64::NAN, Extension::Clamp)
+            .validate("f")
+            .is_err());
+        assert!(ControlFunction::linear(0.0, 1.0)
+            .on(-1.0, 1.0, Extension::Tangent)
+            .validate("f")
+            .is_ok());
         // Evaluation never panics, whatever the input.
-        let b = ControlFunction::new(Shape::BSpline(BSpline::new(4, vec![1.0, 2.0, 0.0, 3.0]).expect("valid")));
+        let b = ControlFunction::new(Shape::BSpline(
+            BSpline::new(4, vec![1.0, 2.0, 0.0, 3.0]).expect("valid"),
+        ));
         for x in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -1e300, 1e300] {
             let _ = b.eval(x);
         }
-        assert_eq!(ControlFunction::new(Shape::Polynomial(vec![])).eval(3.0), (0.0, 0.0));
+        assert_eq!(
+            ControlFunction::new(Shape::Polynomial(vec![])).eval(3.0),
+            (0.0, 0.0)
+        );
     }
 }

@@ -46,8 +46,18 @@ pub fn cubic_basis(w: f64) -> ([f64; 4], [f64; 4]) {
     let v = 1.0 - w;
     let (w2, w3) = (w * w, w * w * w);
     (
-        [v * v * v / 6.0, (3.0 * w3 - 6.0 * w2 + 4.0) / 6.0, (-3.0 * w3 + 3.0 * w2 + 3.0 * w + 1.0) / 6.0, w3 / 6.0],
-        [-0.5 * v * v, 0.5 * (3.0 * w2 - 4.0 * w), 0.5 * (-3.0 * w2 + 2.0 * w + 1.0), 0.5 * w2],
+        [
+            v * v * v / 6.0,
+            (3.0 * w3 - 6.0 * w2 + 4.0) / 6.0,
+            (-3.0 * w3 + 3.0 * w2 + 3.0 * w + 1.0) / 6.0,
+            w3 / 6.0,
+        ],
+        [
+            -0.5 * v * v,
+            0.5 * (3.0 * w2 - 4.0 * w),
+            0.5 * (-3.0 * w2 + 2.0 * w + 1.0),
+            0.5 * w2,
+        ],
     )
 }
 
@@ -89,7 +99,11 @@ impl CylindricalFfd {
         check_divisions(divisions)?;
         let [l, m, n] = divisions;
         if m < 3 {
-            return Err(DeformError::InvalidCount { what: "angular control points m".into(), requirement: "at least 3".into(), value: m });
+            return Err(DeformError::InvalidCount {
+                what: "angular control points m".into(),
+                requirement: "at least 3".into(),
+                value: m,
+            });
         }
         let mut points = Vec::with_capacity((l + 1) * m * (n + 1));
         for i in 0..=l {
@@ -99,7 +113,11 @@ impl CylindricalFfd {
                 }
             }
         }
-        Ok(Self { frame, divisions, points })
+        Ok(Self {
+            frame,
+            divisions,
+            points,
+        })
     }
 
     /// The undisplaced grid filling the cylinder of axis from `base` along `axis` (any length,
@@ -108,21 +126,39 @@ impl CylindricalFfd {
     ///
     /// # Errors
     /// A zero axis, a radius or height not positive, or divisions out of range.
-    pub fn around(base: DVec3, axis: DVec3, radius: f64, height: f64, divisions: [usize; 3]) -> Result<Self, DeformError> {
+    pub fn around(
+        base: DVec3,
+        axis: DVec3,
+        radius: f64,
+        height: f64,
+        divisions: [usize; 3],
+    ) -> Result<Self, DeformError> {
         let [l, _, n] = divisions;
         let up = axis.normalize_or_zero();
         let helper = if up.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
         let e1 = helper.cross(up).normalize_or_zero();
         let e2 = up.cross(e1);
         let (radial, step) = (radius / l.max(1) as f64, height / n.max(1) as f64);
-        Self::new(Parallelepiped { origin: base, s: e1 * radial, t: e2 * radial, u: up * step }, divisions)
+        Self::new(
+            Parallelepiped {
+                origin: base,
+                s: e1 * radial,
+                t: e2 * radial,
+                u: up * step,
+            },
+            divisions,
+        )
     }
 
     /// A grid with given control points `(r, a, h)`, index `(i m + j) (n + 1) + k`.
     ///
     /// # Errors
     /// As [`CylindricalFfd::new`], the wrong number of points or a point not finite.
-    pub fn from_points(frame: Parallelepiped, divisions: [usize; 3], points: Vec<DVec3>) -> Result<Self, DeformError> {
+    pub fn from_points(
+        frame: Parallelepiped,
+        divisions: [usize; 3],
+        points: Vec<DVec3>,
+    ) -> Result<Self, DeformError> {
         let mut grid = Self::new(frame, divisions)?;
         if points.len() != grid.points.len() {
             return Err(DeformError::InvalidCount {
@@ -212,7 +248,10 @@ impl CylindricalFfd {
             })
             .collect();
         check_points("globally deformed cylindrical control point", &points)?;
-        Ok(Self { points, ..self.clone() })
+        Ok(Self {
+            points,
+            ..self.clone()
+        })
     }
 
     /// Displacement `D` of layer `(i, j, k)` with phantom radial and height layers and the
@@ -244,7 +283,11 @@ impl CylindricalFfd {
         for ii in 0..4 {
             for jj in 0..4 {
                 for kk in 0..4 {
-                    let disp = self.displacement(i0 as isize + ii as isize - 1, j0 as isize + jj as isize - 1, k0 as isize + kk as isize - 1);
+                    let disp = self.displacement(
+                        i0 as isize + ii as isize - 1,
+                        j0 as isize + jj as isize - 1,
+                        k0 as isize + kk as isize - 1,
+                    );
                     d += nr[ii] * na[jj] * nh[kk] * disp;
                     g[0] += dr[ii] * na[jj] * nh[kk] * disp;
                     g[1] += nr[ii] * da[jj] * nh[kk] * disp;
@@ -291,8 +334,14 @@ impl Deform for CylindricalFfd {
         let per = m / TAU;
         let alpha = c.y / per;
         let phi = (c.y + d.y) / per;
-        let (e_r, e_alpha) = (DVec3::new(alpha.cos(), alpha.sin(), 0.0), DVec3::new(-alpha.sin(), alpha.cos(), 0.0));
-        let (e_rp, e_phi) = (DVec3::new(phi.cos(), phi.sin(), 0.0), DVec3::new(-phi.sin(), phi.cos(), 0.0));
+        let (e_r, e_alpha) = (
+            DVec3::new(alpha.cos(), alpha.sin(), 0.0),
+            DVec3::new(-alpha.sin(), alpha.cos(), 0.0),
+        );
+        let (e_rp, e_phi) = (
+            DVec3::new(phi.cos(), phi.sin(), 0.0),
+            DVec3::new(-phi.sin(), phi.cos(), 0.0),
+        );
         let r_image = c.x + d.x;
         let ratio = 1.0 + d.x / c.x;
         // Image columns v_Y and point rows w_X (without the factors handled together).
@@ -302,7 +351,11 @@ impl Deform for CylindricalFfd {
         for (y, vy) in v.iter().enumerate() {
             for (x, wx) in w.iter().enumerate() {
                 let dg = g[x][y] + if x == y { 1.0 } else { 0.0 };
-                l += if (x, y) == (1, 1) { outer(e_phi * (ratio * dg), e_alpha) } else { outer(*vy * dg, *wx) };
+                l += if (x, y) == (1, 1) {
+                    outer(e_phi * (ratio * dg), e_alpha)
+                } else {
+                    outer(*vy * dg, *wx)
+                };
             }
         }
         self.frame.edges() * l * self.frame.inverse_edges()

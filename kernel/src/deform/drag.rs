@@ -54,7 +54,13 @@ impl PointDrag {
     /// # Errors
     /// A coordinate not finite, or a radius or exponent not positive.
     pub fn validate(&self) -> Result<(), DeformError> {
-        for (i, v) in self.a.to_array().into_iter().chain(self.target.to_array()).enumerate() {
+        for (i, v) in self
+            .a
+            .to_array()
+            .into_iter()
+            .chain(self.target.to_array())
+            .enumerate()
+        {
             finite(&format!("drag point coordinate {i}"), v)?;
         }
         positive("drag radius", self.radius)?;
@@ -72,7 +78,10 @@ impl PointDrag {
             Falloff::Uniform => (1.0 - q, -1.0 / self.radius),
             Falloff::Convergent { u, v } => {
                 let base = 1.0 - q.powf(u);
-                (base.powf(v), -v * base.powf(v - 1.0) * u * q.powf(u - 1.0) / self.radius)
+                (
+                    base.powf(v),
+                    -v * base.powf(v - 1.0) * u * q.powf(u - 1.0) / self.radius,
+                )
             }
         }
     }
@@ -101,10 +110,16 @@ impl Deform for PointDrag {
             return DMat3::IDENTITY;
         }
         let (k, dk) = self.weight(d);
-        let grad_k = if d > 0.0 { (m - self.a) * (dk / d) } else { DVec3::ZERO };
+        let grad_k = if d > 0.0 {
+            (m - self.a) * (dk / d)
+        } else {
+            DVec3::ZERO
+        };
         match self.falloff {
             Falloff::Uniform => DMat3::IDENTITY + outer(self.target - self.a, grad_k),
-            Falloff::Convergent { .. } => DMat3::IDENTITY * (1.0 - k) + outer(self.target - m, grad_k),
+            Falloff::Convergent { .. } => {
+                DMat3::IDENTITY * (1.0 - k) + outer(self.target - m, grad_k)
+            }
         }
     }
 

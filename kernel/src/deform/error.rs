@@ -70,7 +70,11 @@ pub(crate) fn finite(what: &str, value: f64) -> Result<f64, DeformError> {
     if value.is_finite() {
         Ok(value)
     } else {
-        Err(DeformError::InvalidParameter { what: what.into(), requirement: "finite", value })
+        Err(DeformError::InvalidParameter {
+            what: what.into(),
+            requirement: "finite",
+            value,
+        })
     }
 }
 
@@ -79,6 +83,10 @@ pub(crate) fn positive(what: &str, value: f64) -> Result<f64, DeformError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(DeformError::InvalidParameter { what: what.into(), requirement: "finite and positive", value })
+        Err(DeformError::InvalidParameter {
+            what: what.into(),
+            requirement: "finite and positive",
+            value,
+        })
     }
 }

@@ -48,7 +48,12 @@ impl Parallelepiped {
     #[must_use]
     pub fn axis_aligned(min: DVec3, max: DVec3) -> Self {
         let e = max - min;
-        Self { origin: min, s: DVec3::X * e.x, t: DVec3::Y * e.y, u: DVec3::Z * e.z }
+        Self {
+            origin: min,
+            s: DVec3::X * e.x,
+            t: DVec3::Y * e.y,
+            u: DVec3::Z * e.z,
+        }
     }
 
     /// Checks that the numbers are finite and the edges span a volume.
@@ -56,7 +61,11 @@ impl Parallelepiped {
     /// # Errors
     /// A coordinate not finite, or coplanar edges ([`DeformError::DegenerateFrame`]).
     pub fn validate(&self, what: &'static str) -> Result<(), DeformError> {
-        for (i, c) in [self.origin, self.s, self.t, self.u].iter().flat_map(|v| v.to_array()).enumerate() {
+        for (i, c) in [self.origin, self.s, self.t, self.u]
+            .iter()
+            .flat_map(|v| v.to_array())
+            .enumerate()
+        {
             finite(&format!("{what} frame coordinate {i}"), c)?;
         }
         let volume = self.s.dot(self.t.cross(self.u));
@@ -71,8 +80,16 @@ impl Parallelepiped {
     #[must_use]
     pub fn local(&self, p: DVec3) -> DVec3 {
         let d = p - self.origin;
-        let (tu, su, st) = (self.t.cross(self.u), self.s.cross(self.u), self.s.cross(self.t));
-        DVec3::new(tu.dot(d) / tu.dot(self.s), su.dot(d) / su.dot(self.t), st.dot(d) / st.dot(self.u))
+        let (tu, su, st) = (
+            self.t.cross(self.u),
+            self.s.cross(self.u),
+            self.s.cross(self.t),
+        );
+        DVec3::new(
+            tu.dot(d) / tu.dot(self.s),
+            su.dot(d) / su.dot(self.t),
+            st.dot(d) / st.dot(self.u),
+        )
     }
 
     /// The world point `P0 + s S + t T + u U` of local coordinates `l = (s, t, u)`.
@@ -85,8 +102,16 @@ impl Parallelepiped {
     /// `(T x U) / ((T x U) . S)`, `(S x U) / ((S x U) . T)`, `(S x T) / ((S x T) . U)`.
     #[must_use]
     pub fn gradients(&self) -> [DVec3; 3] {
-        let (tu, su, st) = (self.t.cross(self.u), self.s.cross(self.u), self.s.cross(self.t));
-        [tu / tu.dot(self.s), su / su.dot(self.t), st / st.dot(self.u)]
+        let (tu, su, st) = (
+            self.t.cross(self.u),
+            self.s.cross(self.u),
+            self.s.cross(self.t),
+        );
+        [
+            tu / tu.dot(self.s),
+            su / su.dot(self.t),
+            st / st.dot(self.u),
+        ]
     }
 
     /// `[S T U]`, the matrix from local to world directions.
@@ -153,11 +178,19 @@ impl Ffd {
         for i in 0..=l {
             for j in 0..=m {
                 for k in 0..=n {
-                    points.push(frame.world(DVec3::new(i as f64 / l as f64, j as f64 / m as f64, k as f64 / n as f64)));
+                    points.push(frame.world(DVec3::new(
+                        i as f64 / l as f64,
+                        j as f64 / m as f64,
+                        k as f64 / n as f64,
+                    )));
                 }
             }
         }
-        Ok(Self { frame, divisions, points })
+        Ok(Self {
+            frame,
+            divisions,
+            points,
+        })
     }
 
     /// A lattice with given control points in world coordinates, index
@@ -165,7 +198,11 @@ impl Ffd {
     ///
     /// # Errors
     /// A degenerate frame, a zero division, the wrong number of points or a point not finite.
-    pub fn from_points(frame: Parallelepiped, divisions: [usize; 3], points: Vec<DVec3>) -> Result<Self, DeformError> {
+    pub fn from_points(
+        frame: Parallelepiped,
+        divisions: [usize; 3],
+        points: Vec<DVec3>,
+    ) -> Result<Self, DeformError> {
         let mut ffd = Self::new(frame, divisions)?;
         if points.len() != ffd.points.len() {
             return Err(DeformError::InvalidCount {
@@ -225,7 +262,10 @@ impl Ffd {
     pub fn deformed_by(&self, d: &impl Deform) -> Result<Self, DeformError> {
         let points: Vec<DVec3> = self.points.iter().map(|&p| d.map(p)).collect();
         check_points("globally deformed FFD control point", &points)?;
-        Ok(Self { points, ..self.clone() })
+        Ok(Self {
+            points,
+            ..self.clone()
+        })
     }
 
     /// Whether local coordinates lie in the lattice `[0, 1]^3`.
@@ -236,7 +276,8 @@ impl Ffd {
     /// `X(s, t, u)` and its partial derivatives `X_s, X_t, X_u`.
     fn evaluate(&self, l: DVec3) -> (DVec3, [DVec3; 3]) {
         let [nl, nm, nn] = self.divisions;
-        let ((bs, ds), (bt, dt), (bu, du)) = (bernstein(nl, l.x), bernstein(nm, l.y), bernstein(nn, l.z));
+        let ((bs, ds), (bt, dt), (bu, du)) =
+            (bernstein(nl, l.x), bernstein(nm, l.y), bernstein(nn, l.z));
         let mut x = DVec3::ZERO;
         let mut d = [DVec3::ZERO; 3];
         for i in 0..=nl {
@@ -258,7 +299,11 @@ impl Ffd {
 pub(crate) fn check_divisions(divisions: [usize; 3]) -> Result<(), DeformError> {
     for (axis, &d) in ["l", "m", "n"].iter().zip(&divisions) {
         if d == 0 {
-            return Err(DeformError::InvalidCount { what: format!("lattice divisions {axis}"), requirement: "at least 1".into(), value: d });
+            return Err(DeformError::InvalidCount {
+                what: format!("lattice divisions {axis}"),
+                requirement: "at least 1".into(),
+                value: d,
+            });
         }
     }
     Ok(())
@@ -267,7 +312,11 @@ pub(crate) fn check_divisions(divisions: [usize; 3]) -> Result<(), DeformError> 
 /// Checks that every point is finite.
 pub(crate) fn check_points(what: &str, points: &[DVec3]) -> Result<(), DeformError> {
     match points.iter().position(|p| !p.is_finite()) {
-        Some(i) => Err(DeformError::InvalidParameter { what: format!("{what} {i}"), requirement: "finite", value: f64::NAN }),
+        Some(i) => Err(DeformError::InvalidParameter {
+            what: format!("{what} {i}"),
+            requirement: "finite",
+            value: f64::NAN,
+        }),
         None => Ok(()),
     }
 }

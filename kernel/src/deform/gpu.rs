@@ -154,7 +154,9 @@ fn narrow(what: &str, v: f64) -> Result<f32, DeformError> {
     if x.is_finite() {
         Ok(x)
     } else {
-        Err(DeformError::Encoding(format!("{what} = {v} does not fit in f32")))
+        Err(DeformError::Encoding(format!(
+            "{what} = {v} does not fit in f32"
+        )))
     }
 }
 
@@ -203,7 +205,11 @@ impl GpuStack {
     }
 
     /// Appends `values` to the data and returns their offset.
-    fn append(&mut self, what: &str, values: impl IntoIterator<Item = f64>) -> Result<u32, DeformError> {
+    fn append(
+        &mut self,
+        what: &str,
+        values: impl IntoIterator<Item = f64>,
+    ) -> Result<u32, DeformError> {
         let offset = index_u32("data offset", self.data.len())?;
         for v in values {
             self.data.push(narrow(what, v)?);
@@ -216,13 +222,20 @@ impl GpuStack {
         let n = |v: f64| narrow("control function parameter", v);
         match &f.shape {
             Shape::Constant(c) => (g.kind, g.params[0]) = (shape::CONSTANT, n(*c)?),
-            Shape::Linear { intercept, slope } => (g.kind, g.params[0], g.params[1]) = (shape::LINEAR, n(*intercept)?, n(*slope)?),
+            Shape::Linear { intercept, slope } => {
+                (g.kind, g.params[0], g.params[1]) = (shape::LINEAR, n(*intercept)?, n(*slope)?)
+            }
             Shape::Polynomial(c) => {
                 g.kind = shape::POLYNOMIAL;
                 g.offset = self.append("polynomial coefficient", c.iter().copied())?;
                 g.count = index_u32("polynomial coefficients", c.len())?;
             }
-            Shape::Sine { amplitude, frequency, phase, shift } => {
+            Shape::Sine {
+                amplitude,
+                frequency,
+                phase,
+                shift,
+            } => {
                 g.kind = shape::SINE;
                 g.params = [n(*amplitude)?, n(*frequency)?, n(*phase)?, n(*shift)?];
             }
@@ -248,8 +261,13 @@ impl GpuStack {
         let mut r = GpuRecord::default();
         let axis = |a: super::Axis| a.index() as u32;
         match d {
-            Deformation::Taper(Taper { axis: a, f, g }) | Deformation::Translation(Translation { axis: a, f, g }) => {
-                r.kind = if matches!(d, Deformation::Taper(_)) { kind::TAPER } else { kind::TRANSLATION };
+            Deformation::Taper(Taper { axis: a, f, g })
+            | Deformation::Translation(Translation { axis: a, f, g }) => {
+                r.kind = if matches!(d, Deformation::Taper(_)) {
+                    kind::TAPER
+                } else {
+                    kind::TRANSLATION
+                };
                 (r.selection, r.application) = (axis(*a), axis(*a));
                 (r.f, r.g) = (self.function(f)?, self.function(g)?);
             }
@@ -258,16 +276,44 @@ impl GpuStack {
                 r.f = self.function(f)?;
             }
             Deformation::Bend(b) => {
-                let Bend { selection, application, ymin, ymax, y0, k } = *b;
-                (r.kind, r.selection, r.application) = (kind::BEND, axis(selection), axis(application));
-                r.v[0] = [narrow("bend ymin", ymin)?, narrow("bend ymax", ymax)?, narrow("bend y0", y0)?, narrow("bend k", k)?];
+                let Bend {
+                    selection,
+                    application,
+                    ymin,
+                    ymax,
+                    y0,
+                    k,
+                } = *b;
+                (r.kind, r.selection, r.application) =
+                    (kind::BEND, axis(selection), axis(application));
+                r.v[0] = [
+                    narrow("bend ymin", ymin)?,
+                    narrow("bend ymax", ymax)?,
+                    narrow("bend y0", y0)?,
+                    narrow("bend k", k)?,
+                ];
             }
-            Deformation::Pinch(Pinch { axis: a, zmin, zmax, f }) => {
+            Deformation::Pinch(Pinch {
+                axis: a,
+                zmin,
+                zmax,
+                f,
+            }) => {
                 (r.kind, r.selection, r.application) = (kind::PINCH, axis(*a), axis(*a));
-                r.v[0] = [narrow("pinch zmin", *zmin)?, narrow("pinch zmax", *zmax)?, 0.0, 0.0];
+                r.v[0] = [
+                    narrow("pinch zmin", *zmin)?,
+                    narrow("pinch zmax", *zmax)?,
+                    0.0,
+                    0.0,
+                ];
                 r.f = self.function(f)?;
             }
-            Deformation::Enlt(Enlt { kind: k, selection, application, f }) => {
+            Deformation::Enlt(Enlt {
+                kind: k,
+                selection,
+                application,
+                f,
+            }) => {
                 r.kind = match k {
                     EnltKind::Translation => kind::ENLT_TRANSLATION,
                     EnltKind::Scaling => kind::ENLT_SCALING,
@@ -276,7 +322,12 @@ impl GpuStack {
                 (r.selection, r.application) = (axis(*selection), axis(*application));
                 r.f = self.function(f)?;
             }
-            Deformation::PointDrag(PointDrag { a, target, radius, falloff }) => {
+            Deformation::PointDrag(PointDrag {
+                a,
+                target,
+                radius,
+                falloff,
+            }) => {
                 r.v[0] = narrow4("drag A", *a, *radius)?;
                 match *falloff {
                     Falloff::Uniform => {
@@ -299,11 +350,16 @@ impl GpuStack {
     fn ffd(&mut self, r: &mut GpuRecord, ffd: &Ffd) -> Result<(), DeformError> {
         let divisions = ffd.divisions();
         if let Some(&d) = divisions.iter().find(|&&d| d > MAX_FFD_DEGREE) {
-            return Err(DeformError::Encoding(format!("FFD degree {d} exceeds the GPU limit {MAX_FFD_DEGREE}")));
+            return Err(DeformError::Encoding(format!(
+                "FFD degree {d} exceeds the GPU limit {MAX_FFD_DEGREE}"
+            )));
         }
         r.kind = kind::FFD;
         frame_record(r, ffd.frame(), divisions)?;
-        r.ints[3] = self.append("FFD control point", ffd.points().iter().flat_map(|p| p.to_array()))?;
+        r.ints[3] = self.append(
+            "FFD control point",
+            ffd.points().iter().flat_map(|p| p.to_array()),
+        )?;
         Ok(())
     }
 
@@ -331,7 +387,11 @@ impl GpuStack {
 }
 
 /// Frame and sizes of a lattice record: `v[0] = P0`, `v[1..4]` the gradients, `ints[0..3]`.
-fn frame_record(r: &mut GpuRecord, frame: &super::ffd::Parallelepiped, divisions: [usize; 3]) -> Result<(), DeformError> {
+fn frame_record(
+    r: &mut GpuRecord,
+    frame: &super::ffd::Parallelepiped,
+    divisions: [usize; 3],
+) -> Result<(), DeformError> {
     r.v[0] = narrow4("lattice origin", frame.origin, 0.0)?;
     for (i, g) in frame.gradients().into_iter().enumerate() {
         r.v[1 + i] = narrow4("lattice frame gradient", g, 0.0)?;
@@ -369,7 +429,11 @@ fn dot3(a: V3, b: V3) -> f32 {
 }
 
 fn cross3(a: V3, b: V3) -> V3 {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn xyz(v: [f32; 4]) -> V3 {
@@ -388,7 +452,11 @@ fn mat_mul(a: &M3, b: &M3) -> M3 {
 
 /// `m + u w^T` (GLSL `add_outer`).
 fn add_outer(m: &M3, u: V3, w: V3) -> M3 {
-    [add(m[0], scale(u, w[0])), add(m[1], scale(u, w[1])), add(m[2], scale(u, w[2]))]
+    [
+        add(m[0], scale(u, w[0])),
+        add(m[1], scale(u, w[1])),
+        add(m[2], scale(u, w[2])),
+    ]
 }
 
 fn datum(data: &[f32], i: u32) -> f32 {
@@ -446,7 +514,8 @@ fn bspline_eval(f: &GpuFunction, data: &[f32], tau: f32) -> (f32, f32) {
     let mut slope = 0.0_f32;
     for r in 0..p {
         let dy = datum(data, first + r as u32 + 1) - datum(data, first + r as u32);
-        let dt = bspline_knot(mu + r + 1, order, count) - bspline_knot(mu + r + 1 - p, order, count);
+        let dt =
+            bspline_knot(mu + r + 1, order, count) - bspline_knot(mu + r + 1 - p, order, count);
         slope += lower[r as usize] * (p as f32) * dy / dt;
     }
     (value, slope * spans)
@@ -466,9 +535,16 @@ fn shape_eval(f: &GpuFunction, data: &[f32], tau: f32) -> (f32, f32) {
             (v, d)
         }
         shape::SINE => {
-            let theta_per_tau = if f.extension == extension::NONE { 1.0 } else { TAU };
+            let theta_per_tau = if f.extension == extension::NONE {
+                1.0
+            } else {
+                TAU
+            };
             let arg = f.params[1] * (theta_per_tau * tau) + f.params[2];
-            (f.params[0] * arg.sin() + f.params[3], f.params[0] * f.params[1] * theta_per_tau * arg.cos())
+            (
+                f.params[0] * arg.sin() + f.params[3],
+                f.params[0] * f.params[1] * theta_per_tau * arg.cos(),
+            )
         }
         _ => bspline_eval(f, data, tau),
     }
@@ -517,7 +593,11 @@ struct StepResult {
 fn rotate_step(p: V3, c: usize, theta: f32, dtheta: f32) -> StepResult {
     let (a, b) = ((c + 1) % 3, (c + 2) % 3);
     let (sin, cos) = (theta.sin(), theta.cos());
-    let mut res = StepResult { q: p, a: IDENTITY, ds: [0.0; 3] };
+    let mut res = StepResult {
+        q: p,
+        a: IDENTITY,
+        ds: [0.0; 3],
+    };
     res.q[a] = p[a] * cos - p[b] * sin;
     res.q[b] = p[a] * sin + p[b] * cos;
     res.a[a][a] = cos;
@@ -534,7 +614,11 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
     let sel = rec.selection as usize;
     let app = rec.application as usize;
     let (a, b) = ((sel + 1) % 3, (sel + 2) % 3);
-    let mut res = StepResult { q: p, a: IDENTITY, ds: [0.0; 3] };
+    let mut res = StepResult {
+        q: p,
+        a: IDENTITY,
+        ds: [0.0; 3],
+    };
     match rec.kind {
         kind::TAPER => {
             let (f, df) = function_eval(&rec.f, data, s);
@@ -608,7 +692,11 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
 
 /// A point drag step (GLSL `drag_step`).
 fn drag_step(rec: &GpuRecord, m: V3) -> StepResult {
-    let mut res = StepResult { q: m, a: IDENTITY, ds: [0.0; 3] };
+    let mut res = StepResult {
+        q: m,
+        a: IDENTITY,
+        ds: [0.0; 3],
+    };
     let a = xyz(rec.v[0]);
     let radius = rec.v[0][3];
     let target = xyz(rec.v[1]);
@@ -623,9 +711,16 @@ fn drag_step(rec: &GpuRecord, m: V3) -> StepResult {
     } else {
         let (u, v) = (rec.v[1][3], rec.v[2][0]);
         let base = 1.0 - q.powf(u);
-        (base.powf(v), -v * base.powf(v - 1.0) * u * q.powf(u - 1.0) / radius)
+        (
+            base.powf(v),
+            -v * base.powf(v - 1.0) * u * q.powf(u - 1.0) / radius,
+        )
     };
-    let grad_k = if d > 0.0 { scale(diff, dk / d) } else { [0.0; 3] };
+    let grad_k = if d > 0.0 {
+        scale(diff, dk / d)
+    } else {
+        [0.0; 3]
+    };
     if rec.kind == kind::DRAG_UNIFORM {
         let pull = sub(target, a);
         res.q = add(m, scale(pull, k));
@@ -633,7 +728,11 @@ fn drag_step(rec: &GpuRecord, m: V3) -> StepResult {
     } else {
         let pull = sub(target, m);
         res.q = add(m, scale(pull, k));
-        let diag = [[1.0 - k, 0.0, 0.0], [0.0, 1.0 - k, 0.0], [0.0, 0.0, 1.0 - k]];
+        let diag = [
+            [1.0 - k, 0.0, 0.0],
+            [0.0, 1.0 - k, 0.0],
+            [0.0, 0.0, 1.0 - k],
+        ];
         res.a = add_outer(&diag, pull, grad_k);
     }
     res
@@ -669,19 +768,32 @@ fn bernstein(n: i32, s: f32) -> ([f32; 16], [f32; 16]) {
 /// Local coordinates `(s, t, u)` from the record's origin and gradients.
 fn local_coordinates(rec: &GpuRecord, p: V3) -> V3 {
     let d = sub(p, xyz(rec.v[0]));
-    [dot3(xyz(rec.v[1]), d), dot3(xyz(rec.v[2]), d), dot3(xyz(rec.v[3]), d)]
+    [
+        dot3(xyz(rec.v[1]), d),
+        dot3(xyz(rec.v[2]), d),
+        dot3(xyz(rec.v[3]), d),
+    ]
 }
 
 /// `J = [X_s X_t X_u] [grad s; grad t; grad u]`, column by column.
 fn lattice_jacobian(rec: &GpuRecord, x: &M3) -> M3 {
     let (gs, gt, gu) = (xyz(rec.v[1]), xyz(rec.v[2]), xyz(rec.v[3]));
-    let col = |c: usize| add(add(scale(x[0], gs[c]), scale(x[1], gt[c])), scale(x[2], gu[c]));
+    let col = |c: usize| {
+        add(
+            add(scale(x[0], gs[c]), scale(x[1], gt[c])),
+            scale(x[2], gu[c]),
+        )
+    };
     [col(0), col(1), col(2)]
 }
 
 /// An FFD step (GLSL `ffd_step`).
 fn ffd_step(rec: &GpuRecord, data: &[f32], p: V3) -> StepResult {
-    let mut res = StepResult { q: p, a: IDENTITY, ds: [0.0; 3] };
+    let mut res = StepResult {
+        q: p,
+        a: IDENTITY,
+        ds: [0.0; 3],
+    };
     let l = local_coordinates(rec, p);
     if !(l[0] >= 0.0 && l[0] <= 1.0 && l[1] >= 0.0 && l[1] <= 1.0 && l[2] >= 0.0 && l[2] <= 1.0) {
         return res;
@@ -714,8 +826,18 @@ fn cubic_basis(w: f32) -> ([f32; 4], [f32; 4]) {
     let v = 1.0 - w;
     let (w2, w3) = (w * w, w * w * w);
     (
-        [v * v * v / 6.0, (3.0 * w3 - 6.0 * w2 + 4.0) / 6.0, (-3.0 * w3 + 3.0 * w2 + 3.0 * w + 1.0) / 6.0, w3 / 6.0],
-        [-0.5 * v * v, 0.5 * (3.0 * w2 - 4.0 * w), 0.5 * (-3.0 * w2 + 2.0 * w + 1.0), 0.5 * w2],
+        [
+            v * v * v / 6.0,
+            (3.0 * w3 - 6.0 * w2 + 4.0) / 6.0,
+            (-3.0 * w3 + 3.0 * w2 + 3.0 * w + 1.0) / 6.0,
+            w3 / 6.0,
+        ],
+        [
+            -0.5 * v * v,
+            0.5 * (3.0 * w2 - 4.0 * w),
+            0.5 * (-3.0 * w2 + 2.0 * w + 1.0),
+            0.5 * w2,
+        ],
     )
 }
 
@@ -734,7 +856,13 @@ fn layers(i: i32, last: i32) -> ([i32; 2], [f32; 2]) {
 fn grid_displacement(rec: &GpuRecord, data: &[f32], i: i32, j: i32, k: i32) -> V3 {
     let (l, m, n) = (rec.ints[0] as i32, rec.ints[1] as i32, rec.ints[2] as i32);
     // j is in [-1, m + 1]; GLSL's % is undefined for negative operands.
-    let jw = if j < 0 { j + m } else if j >= m { j - m } else { j };
+    let jw = if j < 0 {
+        j + m
+    } else if j >= m {
+        j - m
+    } else {
+        j
+    };
     let (ii, wi) = layers(i, l);
     let (kk, wk) = layers(k, n);
     let mut d = [0.0_f32; 3];
@@ -764,7 +892,13 @@ fn grid_blend(rec: &GpuRecord, data: &[f32], c: V3) -> (V3, M3) {
     for ii in 0..4 {
         for jj in 0..4 {
             for kk in 0..4 {
-                let disp = grid_displacement(rec, data, i0 + ii as i32 - 1, j0 + jj as i32 - 1, k0 + kk as i32 - 1);
+                let disp = grid_displacement(
+                    rec,
+                    data,
+                    i0 + ii as i32 - 1,
+                    j0 + jj as i32 - 1,
+                    k0 + kk as i32 - 1,
+                );
                 d = add(d, scale(disp, nr[ii] * na[jj] * nh[kk]));
                 g[0] = add(g[0], scale(disp, dr[ii] * na[jj] * nh[kk]));
                 g[1] = add(g[1], scale(disp, nr[ii] * da[jj] * nh[kk]));
@@ -777,17 +911,31 @@ fn grid_blend(rec: &GpuRecord, data: &[f32], c: V3) -> (V3, M3) {
 
 /// `O + S s' + T t' + U u'`.
 fn frame_world(rec: &GpuRecord, l: V3) -> V3 {
-    add(add(add(xyz(rec.v[0]), scale(xyz(rec.v[4]), l[0])), scale(xyz(rec.v[5]), l[1])), scale(xyz(rec.v[6]), l[2]))
+    add(
+        add(
+            add(xyz(rec.v[0]), scale(xyz(rec.v[4]), l[0])),
+            scale(xyz(rec.v[5]), l[1]),
+        ),
+        scale(xyz(rec.v[6]), l[2]),
+    )
 }
 
 /// A cylindrical FFD step (GLSL `cylindrical_step`).
 fn cylindrical_step(rec: &GpuRecord, data: &[f32], p: V3) -> StepResult {
-    let mut res = StepResult { q: p, a: IDENTITY, ds: [0.0; 3] };
+    let mut res = StepResult {
+        q: p,
+        a: IDENTITY,
+        ds: [0.0; 3],
+    };
     let (l, m, n) = (rec.ints[0] as f32, rec.ints[1] as f32, rec.ints[2] as f32);
     let st = local_coordinates(rec, p);
     let r = (st[0] * st[0] + st[1] * st[1]).sqrt();
     // GLSL's atan(y, x) is undefined at the origin: the course's a = 0 for s = t = 0.
-    let mut alpha = if st[0] == 0.0 && st[1] == 0.0 { 0.0 } else { st[1].atan2(st[0]) };
+    let mut alpha = if st[0] == 0.0 && st[1] == 0.0 {
+        0.0
+    } else {
+        st[1].atan2(st[0])
+    };
     if alpha < 0.0 {
         alpha += TAU;
     }
@@ -802,7 +950,14 @@ fn cylindrical_step(rec: &GpuRecord, data: &[f32], p: V3) -> StepResult {
     let (mut d, mut g) = grid_blend(rec, data, c);
     let image = add(c, d);
     let phi_image = TAU * image[1] / m;
-    res.q = frame_world(rec, [image[0] * phi_image.cos(), image[0] * phi_image.sin(), image[2]]);
+    res.q = frame_world(
+        rec,
+        [
+            image[0] * phi_image.cos(),
+            image[0] * phi_image.sin(),
+            image[2],
+        ],
+    );
     if c[0] == 0.0 {
         c = [AXIS_RADIUS as f32, 0.0, c[2]];
         (d, g) = grid_blend(rec, data, c);
@@ -822,7 +977,11 @@ fn cylindrical_step(rec: &GpuRecord, data: &[f32], p: V3) -> StepResult {
     for y in 0..3 {
         for x in 0..3 {
             let dg = g[x][y] + if x == y { 1.0 } else { 0.0 };
-            lm = if x == 1 && y == 1 { add_outer(&lm, scale(e_phi, ratio * dg), e_alpha) } else { add_outer(&lm, scale(v[y], dg), w[x]) };
+            lm = if x == 1 && y == 1 {
+                add_outer(&lm, scale(e_phi, ratio * dg), e_alpha)
+            } else {
+                add_outer(&lm, scale(v[y], dg), w[x])
+            };
         }
     }
     // J = [S T U] L [grad s; grad t; grad u].
@@ -838,7 +997,10 @@ fn deform_step(rec: &GpuRecord, data: &[f32], p: V3, r: V3) -> (StepResult, bool
         kind::DRAG_UNIFORM | kind::DRAG_CONVERGENT => (drag_step(rec, p), false),
         kind::FFD => (ffd_step(rec, data, p), false),
         kind::CYLINDRICAL_FFD => (cylindrical_step(rec, data, p), false),
-        _ => (selection_step(rec, data, p, r[rec.selection as usize]), true),
+        _ => (
+            selection_step(rec, data, p, r[rec.selection as usize]),
+            true,
+        ),
     }
 }
 
@@ -857,7 +1019,12 @@ fn deformed_normal(j: &M3, n: V3) -> V3 {
 /// The twin of one invocation of `apply.comp`: vertex `p0` with normal `n0` through
 /// `records` (the two lists and the Jacobian as in [`super::stack`]).
 #[must_use]
-pub fn deform_vertex(records: &[GpuRecord], data: &[f32], p0: [f32; 3], n0: [f32; 3]) -> ([f32; 3], [f32; 3]) {
+pub fn deform_vertex(
+    records: &[GpuRecord],
+    data: &[f32],
+    p0: [f32; 3],
+    n0: [f32; 3],
+) -> ([f32; 3], [f32; 3]) {
     let (mut p, mut r) = (p0, p0);
     let (mut jp, mut jr) = (IDENTITY, IDENTITY);
     for rec in records {
@@ -880,11 +1047,23 @@ pub fn deform_vertex(records: &[GpuRecord], data: &[f32], p0: [f32; 3], n0: [f32
 /// The twin of a dispatch of `apply.comp` over packed `xyz` positions and normals (three floats
 /// per vertex, deformed in place), with `records` a stack's range of `stack.records`. Without
 /// normals (`normals` empty) only positions are deformed.
-pub fn deform_vertices(stack: &GpuStack, records: Range<u32>, positions: &mut [f32], normals: &mut [f32]) {
-    let recs = stack.records.get(records.start as usize..records.end as usize).unwrap_or(&[]);
+pub fn deform_vertices(
+    stack: &GpuStack,
+    records: Range<u32>,
+    positions: &mut [f32],
+    normals: &mut [f32],
+) {
+    let recs = stack
+        .records
+        .get(records.start as usize..records.end as usize)
+        .unwrap_or(&[]);
     let has_normals = normals.len() == positions.len();
     for (i, p) in positions.chunks_exact_mut(3).enumerate() {
-        let n = if has_normals { [normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]] } else { [0.0; 3] };
+        let n = if has_normals {
+            [normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]]
+        } else {
+            [0.0; 3]
+        };
         let (q, m) = deform_vertex(recs, &stack.data, [p[0], p[1], p[2]], n);
         p.copy_from_slice(&q);
         if has_normals {

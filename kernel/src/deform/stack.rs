@@ -180,7 +180,15 @@ impl ResolvedStack {
     /// # Errors
     /// A deformation with a bad parameter.
     pub fn composition(deformations: Vec<Deformation>) -> Result<Self, DeformError> {
-        Self::new(deformations.into_iter().map(|deformation| Step { deformation, actualize: true }).collect())
+        Self::new(
+            deformations
+                .into_iter()
+                .map(|deformation| Step {
+                    deformation,
+                    actualize: true,
+                })
+                .collect(),
+        )
     }
 
     /// The steps.
@@ -204,7 +212,14 @@ impl ResolvedStack {
     /// [`Deformation::extended`]).
     #[must_use]
     pub fn extended(&self, extension: Extension) -> Self {
-        let steps = self.steps.iter().map(|s| Step { deformation: s.deformation.extended(extension), actualize: s.actualize }).collect();
+        let steps = self
+            .steps
+            .iter()
+            .map(|s| Step {
+                deformation: s.deformation.extended(extension),
+                actualize: s.actualize,
+            })
+            .collect();
         Self { steps }
     }
 
@@ -245,7 +260,13 @@ impl ResolvedStack {
                 normals.push((cofactor(j) * n.as_dvec3()).normalize_or_zero().as_vec3());
             }
         }
-        Ok(Mesh { positions, normals, uvs: mesh.uvs.clone(), triangles: mesh.triangles.clone(), materials: mesh.materials.clone() })
+        Ok(Mesh {
+            positions,
+            normals,
+            uvs: mesh.uvs.clone(),
+            triangles: mesh.triangles.clone(),
+            materials: mesh.materials.clone(),
+        })
     }
 }
 
@@ -257,14 +278,28 @@ impl ResolvedStack {
 pub fn check_mesh(mesh: &Mesh) -> Result<(), DeformError> {
     let (n, normals) = (mesh.positions.len(), mesh.normals.len());
     if normals != 0 && normals != n {
-        return Err(MeshError::AttributeCount { attribute: "normals", found: normals, expected: n, per: "position" }.into());
+        return Err(MeshError::AttributeCount {
+            attribute: "normals",
+            found: normals,
+            expected: n,
+            per: "position",
+        }
+        .into());
     }
     let bad = |v: &[Vec3]| v.iter().position(|p| !p.is_finite());
     if let Some(index) = bad(&mesh.positions) {
-        return Err(MeshError::NonFinite { attribute: "position", index }.into());
+        return Err(MeshError::NonFinite {
+            attribute: "position",
+            index,
+        }
+        .into());
     }
     if let Some(index) = bad(&mesh.normals) {
-        return Err(MeshError::NonFinite { attribute: "normal", index }.into());
+        return Err(MeshError::NonFinite {
+            attribute: "normal",
+            index,
+        }
+        .into());
     }
     Ok(())
 }
@@ -284,6 +319,9 @@ impl Deform for ResolvedStack {
         if !self.steps.iter().rev().skip(1).all(|s| s.actualize) {
             return None;
         }
-        self.steps.iter().rev().try_fold(p, |q, s| s.deformation.inverse(q))
+        self.steps
+            .iter()
+            .rev()
+            .try_fold(p, |q, s| s.deformation.inverse(q))
     }
 }

@@ -8,7 +8,9 @@ use std::f64::consts::{FRAC_PI_2, PI};
 use glam::{DMat3, DVec3, Vec3};
 use proptest::prelude::*;
 
-use super::anim::{DeformationSpec, EntrySpec, FunctionSpec, Input, Node, Param, ShapeSpec, TimeFunction};
+use super::anim::{
+    DeformationSpec, EntrySpec, FunctionSpec, Input, Node, Param, ShapeSpec, TimeFunction,
+};
 use super::barr::{Bend, Pinch, Taper, Translation, Twist};
 use super::control::{BSpline, ControlFunction, Extension, Shape};
 use super::cylindrical::CylindricalFfd;
@@ -271,11 +273,19 @@ fn twisted_volume_error_is_the_tessellation_error() {
     // O(h^2) chord error, not a change of the solid's volume.
     let loss = |n: u32| {
         let cube = subdivided_cube(DVec3::ZERO, 1.0, n, n, n).expect("valid cube");
-        let twisted = stack_of(Deformation::Twist(Twist { axis: Axis::Z, f: ControlFunction::linear(0.3, 1.5) })).deform_mesh(&cube).expect("valid");
+        let twisted = stack_of(Deformation::Twist(Twist {
+            axis: Axis::Z,
+            f: ControlFunction::linear(0.3, 1.5),
+        }))
+        .deform_mesh(&cube)
+        .expect("valid");
         cube.signed_volume() - twisted.signed_volume()
     };
     let (coarse, fine) = (loss(13), loss(25));
-    assert!(fine > 0.0 && (coarse / fine - 4.0).abs() < 0.05, "losses {coarse} and {fine}");
+    assert!(
+        fine > 0.0 && (coarse / fine - 4.0).abs() < 0.05,
+        "losses {coarse} and {fine}"
+    );
 }
 
 #[test]
@@ -283,15 +293,37 @@ fn course_formulas_by_hand() {
     let p = DVec3::new(0.3, -0.7, 0.4);
     let (x, y, z) = (p.x, p.y, p.z);
     // Taper: x' = f(z) x, y' = g(z) y with f(z) = 1 + z, g(z) = 2 - z.
-    let taper = Taper { axis: Axis::Z, f: ControlFunction::linear(1.0, 1.0), g: ControlFunction::linear(2.0, -1.0) };
-    assert!(close3(taper.map(p), DVec3::new((1.0 + z) * x, (2.0 - z) * y, z), 1e-15));
+    let taper = Taper {
+        axis: Axis::Z,
+        f: ControlFunction::linear(1.0, 1.0),
+        g: ControlFunction::linear(2.0, -1.0),
+    };
+    assert!(close3(
+        taper.map(p),
+        DVec3::new((1.0 + z) * x, (2.0 - z) * y, z),
+        1e-15
+    ));
     // Twist: theta = 0.9 z, counter-clockwise about +z.
-    let twist = Twist { axis: Axis::Z, f: ControlFunction::linear(0.0, 0.9) };
+    let twist = Twist {
+        axis: Axis::Z,
+        f: ControlFunction::linear(0.0, 0.9),
+    };
     let t = 0.9 * z;
-    assert!(close3(twist.map(p), DVec3::new(x * t.cos() - y * t.sin(), x * t.sin() + y * t.cos(), z), 1e-15));
+    assert!(close3(
+        twist.map(p),
+        DVec3::new(x * t.cos() - y * t.sin(), x * t.sin() + y * t.cos(), z),
+        1e-15
+    ));
     // A quarter turn takes +x to +y (right-handed about the selection axis), for each axis.
-    for (axis, from, to) in [(Axis::Z, DVec3::X, DVec3::Y), (Axis::X, DVec3::Y, DVec3::Z), (Axis::Y, DVec3::Z, DVec3::X)] {
-        let quarter = Twist { axis, f: ControlFunction::constant(FRAC_PI_2) };
+    for (axis, from, to) in [
+        (Axis::Z, DVec3::X, DVec3::Y),
+        (Axis::X, DVec3::Y, DVec3::Z),
+        (Axis::Y, DVec3::Z, DVec3::X),
+    ] {
+        let quarter = Twist {
+            axis,
+            f: ControlFunction::constant(FRAC_PI_2),
+        };
         assert!(close3(quarter.map(from), to, 1e-15), "{axis:?}");
     }
     // Bend: region [-0.5, 0.5], y0 = 0, k = 0.8; inside and beyond ymax (course V.3.2.3).
@@ -299,7 +331,11 @@ fn course_formulas_by_hand() {
     let bend = Bend::new(-0.5, ymax, y0, k);
     let inside = DVec3::new(0.2, 0.3, 0.1);
     let th = k * (inside.y - y0);
-    let expect_in = DVec3::new(0.2, -th.sin() * (inside.z - 1.0 / k) + y0, th.cos() * (inside.z - 1.0 / k) + 1.0 / k);
+    let expect_in = DVec3::new(
+        0.2,
+        -th.sin() * (inside.z - 1.0 / k) + y0,
+        th.cos() * (inside.z - 1.0 / k) + 1.0 / k,
+    );
     assert!(close3(bend.map(inside), expect_in, 1e-14));
     let beyond = DVec3::new(0.2, 1.1, 0.1);
     let th = k * (ymax - y0);
@@ -310,20 +346,51 @@ fn course_formulas_by_hand() {
     );
     assert!(close3(bend.map(beyond), expect_out, 1e-14));
     // Translation: T = (f(z), g(z), 0).
-    let tr = Translation { axis: Axis::Z, f: ControlFunction::linear(0.1, 2.0), g: ControlFunction::constant(-0.5) };
-    assert!(close3(tr.map(p), DVec3::new(x + 0.1 + 2.0 * z, y - 0.5, z), 1e-15));
+    let tr = Translation {
+        axis: Axis::Z,
+        f: ControlFunction::linear(0.1, 2.0),
+        g: ControlFunction::constant(-0.5),
+    };
+    assert!(close3(
+        tr.map(p),
+        DVec3::new(x + 0.1 + 2.0 * z, y - 0.5, z),
+        1e-15
+    ));
     // Pinch on [0, 0.5] with f(z) = 1 - z: inside scaled, outside untouched.
-    let pinch = Pinch { axis: Axis::Z, zmin: 0.0, zmax: 0.5, f: ControlFunction::linear(1.0, -1.0) };
+    let pinch = Pinch {
+        axis: Axis::Z,
+        zmin: 0.0,
+        zmax: 0.5,
+        f: ControlFunction::linear(1.0, -1.0),
+    };
     assert!(close3(pinch.map(p), DVec3::new(0.6 * x, 0.6 * y, z), 1e-15));
     assert_eq!(pinch.map(DVec3::new(x, y, 0.7)), DVec3::new(x, y, 0.7));
     // Drag: A = 0 to A' = (0, 0, 1), R = 2; M at distance 1.
     let (a, target, m) = (DVec3::ZERO, DVec3::Z, DVec3::new(1.0, 0.0, 0.0));
-    let uniform = PointDrag { a, target, radius: 2.0, falloff: Falloff::Uniform };
+    let uniform = PointDrag {
+        a,
+        target,
+        radius: 2.0,
+        falloff: Falloff::Uniform,
+    };
     assert!(close3(uniform.map(m), m + 0.5 * (target - a), 1e-15));
-    let convergent = PointDrag { a, target, radius: 2.0, falloff: Falloff::Convergent { u: 2.0, v: 3.0 } };
-    assert!(close3(convergent.map(m), m + (1.0 - 0.25_f64).powi(3) * (target - m), 1e-15));
+    let convergent = PointDrag {
+        a,
+        target,
+        radius: 2.0,
+        falloff: Falloff::Convergent { u: 2.0, v: 3.0 },
+    };
+    assert!(close3(
+        convergent.map(m),
+        m + (1.0 - 0.25_f64).powi(3) * (target - m),
+        1e-15
+    ));
     assert_eq!(convergent.map(a), target, "A goes to A'");
-    assert_eq!(uniform.map(DVec3::new(2.0, 0.0, 0.0)), DVec3::new(2.0, 0.0, 0.0), "the border stays");
+    assert_eq!(
+        uniform.map(DVec3::new(2.0, 0.0, 0.0)),
+        DVec3::new(2.0, 0.0, 0.0),
+        "the border stays"
+    );
 }
 
 #[test]
@@ -339,11 +406,19 @@ fn ffd_matches_bernstein_by_hand() {
     let weight = 2.0 * 0.3 * 0.7 * 0.6 * 0.8;
     assert!(close3(ffd.map(p), p + weight * delta, 1e-15));
     // A skewed frame: local coordinates by the cross products.
-    let skew = Parallelepiped { origin: DVec3::new(1.0, 2.0, 3.0), s: DVec3::new(2.0, 0.0, 0.0), t: DVec3::new(1.0, 1.0, 0.0), u: DVec3::new(0.0, 1.0, 3.0) };
+    let skew = Parallelepiped {
+        origin: DVec3::new(1.0, 2.0, 3.0),
+        s: DVec3::new(2.0, 0.0, 0.0),
+        t: DVec3::new(1.0, 1.0, 0.0),
+        u: DVec3::new(0.0, 1.0, 3.0),
+    };
     let l = DVec3::new(0.25, 0.5, 0.75);
     assert!(close3(skew.local(skew.world(l)), l, 1e-15));
     // Outside the lattice nothing moves.
-    assert_eq!(ffd.map(DVec3::new(1.5, 0.5, 0.5)), DVec3::new(1.5, 0.5, 0.5));
+    assert_eq!(
+        ffd.map(DVec3::new(1.5, 0.5, 0.5)),
+        DVec3::new(1.5, 0.5, 0.5)
+    );
     assert_eq!(ffd.jacobian(DVec3::new(-0.1, 0.5, 0.5)), DMat3::IDENTITY);
 }
 
@@ -351,7 +426,8 @@ fn ffd_matches_bernstein_by_hand() {
 fn cylindrical_grid_moves_by_the_blended_displacement() {
     // Pushing every control point of the outer radial layer outwards by 0.5 grid units moves a
     // point on that layer by 0.5 radially (B-spline partition of unity along a and h).
-    let mut grid = CylindricalFfd::around(DVec3::ZERO, DVec3::Z, 2.0, 2.0, [2, 8, 2]).expect("valid");
+    let mut grid =
+        CylindricalFfd::around(DVec3::ZERO, DVec3::Z, 2.0, 2.0, [2, 8, 2]).expect("valid");
     let [l, m, n] = grid.divisions();
     for j in 0..m {
         for k in 0..=n {
@@ -362,7 +438,10 @@ fn cylindrical_grid_moves_by_the_blended_displacement() {
     let on_layer = grid.world(DVec3::new(2.0, 1.3, 0.7));
     let moved = grid.map(on_layer);
     let radial = DVec3::new(on_layer.x, on_layer.y, 0.0).normalize();
-    assert!(close3(moved, on_layer + radial * 0.5, 1e-12), "{on_layer} -> {moved}");
+    assert!(
+        close3(moved, on_layer + radial * 0.5, 1e-12),
+        "{on_layer} -> {moved}"
+    );
     // Out of the grid (beyond the radius or the height) nothing moves.
     let outside = DVec3::new(2.5, 0.0, 1.0);
     assert_eq!(grid.map(outside), outside);
@@ -376,30 +455,57 @@ fn twisted_box_matches_directly_tessellated_twist() {
     let k = 1.3;
     let twist_point = |p: DVec3| {
         let t = k * p.z;
-        DVec3::new(p.x * t.cos() - p.y * t.sin(), p.x * t.sin() + p.y * t.cos(), p.z)
+        DVec3::new(
+            p.x * t.cos() - p.y * t.sin(),
+            p.x * t.sin() + p.y * t.cos(),
+            p.z,
+        )
     };
     // d/dv of the twisted point along the direction v.
     let twist_derivative = |p: DVec3, v: DVec3| {
         let t = k * p.z;
         let (s, c) = t.sin_cos();
-        DVec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z) + v.z * k * DVec3::new(-p.x * s - p.y * c, p.x * c - p.y * s, 0.0)
+        DVec3::new(v.x * c - v.y * s, v.x * s + v.y * c, v.z)
+            + v.z * k * DVec3::new(-p.x * s - p.y * c, p.x * c - p.y * s, 0.0)
     };
     let cube = subdivided_cube(DVec3::new(0.1, -0.2, 0.3), 1.5, 7, 9, 13).expect("valid cube");
-    let stack = stack_of(Deformation::Twist(Twist { axis: Axis::Z, f: ControlFunction::linear(0.0, k) }));
+    let stack = stack_of(Deformation::Twist(Twist {
+        axis: Axis::Z,
+        f: ControlFunction::linear(0.0, k),
+    }));
     let deformed = stack.deform_mesh(&cube).expect("valid mesh");
-    let direct = Mesh { positions: cube.positions.iter().map(|p| twist_point(p.as_dvec3()).as_vec3()).collect(), ..cube.clone() };
+    let direct = Mesh {
+        positions: cube
+            .positions
+            .iter()
+            .map(|p| twist_point(p.as_dvec3()).as_vec3())
+            .collect(),
+        ..cube.clone()
+    };
     let discrete = direct.vertex_normals();
     for (i, (p, n0)) in cube.positions.iter().zip(&cube.normals).enumerate() {
         let (p, n0) = (p.as_dvec3(), n0.as_dvec3());
-        assert!((deformed.positions[i].as_dvec3() - direct.positions[i].as_dvec3()).length() < 1e-6, "vertex {i}");
+        assert!(
+            (deformed.positions[i].as_dvec3() - direct.positions[i].as_dvec3()).length() < 1e-6,
+            "vertex {i}"
+        );
         // Face tangents t1, t2 with t1 x t2 = n0 (the outward face normal).
         let t1 = n0.any_orthonormal_vector();
         let t2 = n0.cross(t1);
-        let analytic = twist_derivative(p, t1).cross(twist_derivative(p, t2)).normalize();
+        let analytic = twist_derivative(p, t1)
+            .cross(twist_derivative(p, t2))
+            .normalize();
         let got = deformed.normals[i].as_dvec3();
-        assert!((got - analytic).length() < 1e-6, "vertex {i}: {got} vs {analytic}");
+        assert!(
+            (got - analytic).length() < 1e-6,
+            "vertex {i}: {got} vs {analytic}"
+        );
         // The directly tessellated mesh's averaged face normals agree to the tessellation error.
-        assert!(got.dot(discrete[i].as_dvec3()) > 0.98, "vertex {i}: {got} vs discrete {}", discrete[i]);
+        assert!(
+            got.dot(discrete[i].as_dvec3()) > 0.98,
+            "vertex {i}: {got} vs discrete {}",
+            discrete[i]
+        );
     }
 }
 
@@ -407,15 +513,32 @@ fn twisted_box_matches_directly_tessellated_twist() {
 fn squash_and_stretch() -> Stack {
     let sine = |amplitude: f64, shift: f64| TimeFunction {
         input: Input::Clock,
-        function: FunctionSpec::new(ShapeSpec::Sine { amplitude: amplitude.into(), frequency: 1.0.into(), phase: 0.0.into(), shift: shift.into() }).on(0.0, 1.0, Extension::Analytic),
+        function: FunctionSpec::new(ShapeSpec::Sine {
+            amplitude: amplitude.into(),
+            frequency: 1.0.into(),
+            phase: 0.0.into(),
+            shift: shift.into(),
+        })
+        .on(0.0, 1.0, Extension::Analytic),
     };
     let bspline = |values: Vec<f64>, ordinates: [Param; 2]| {
-        FunctionSpec::new(ShapeSpec::BSpline { order: values.len(), values: values.into_iter().map(Param::Value).collect(), ordinates: Some(ordinates) })
-            .on(0.0, 100.0, Extension::Clamp)
+        FunctionSpec::new(ShapeSpec::BSpline {
+            order: values.len(),
+            values: values.into_iter().map(Param::Value).collect(),
+            ordinates: Some(ordinates),
+        })
+        .on(0.0, 100.0, Extension::Clamp)
     };
     let translation = bspline(vec![0.0, 1.0], [0.0.into(), Param::Function(0)]);
     let scaling = bspline(vec![0.0, 1.0, 0.0], [1.0.into(), Param::Function(1)]);
-    let enlt = |kind, application, f: &FunctionSpec| EntrySpec::new(DeformationSpec::Enlt { kind, selection: Axis::Y, application, f: f.clone() });
+    let enlt = |kind, application, f: &FunctionSpec| {
+        EntrySpec::new(DeformationSpec::Enlt {
+            kind,
+            selection: Axis::Y,
+            application,
+            f: f.clone(),
+        })
+    };
     Stack {
         functions: vec![sine(50.0, 0.0), sine(-0.4, 1.0)],
         entries: vec![
@@ -440,36 +563,65 @@ fn squash_and_stretch_cube_follows_thesis_a41() {
             let (p0, p) = (p0.as_dvec3(), p.as_dvec3());
             let tau = p0.y / 100.0;
             // Translation: the B-spline (0, 1) with ordinates 0 .. FUN_1 is linear in y.
-            assert!((p.y - (p0.y + stretch * tau)).abs() < 1e-3, "frame {frame}: y {p0} -> {p}");
+            assert!(
+                (p.y - (p0.y + stretch * tau)).abs() < 1e-3,
+                "frame {frame}: y {p0} -> {p}"
+            );
             // Scaling: the quadratic bump 2 tau (1 - tau), mapped from [0, 1/2] to [1, FUN_2],
             // read on the initial y.
             let s = 1.0 + (mid_scale - 1.0) * 4.0 * tau * (1.0 - tau);
-            assert!((p.x - s * p0.x).abs() < 1e-3 && (p.z - s * p0.z).abs() < 1e-3, "frame {frame}: {p0} -> {p} (scale {s})");
+            assert!(
+                (p.x - s * p0.x).abs() < 1e-3 && (p.z - s * p0.z).abs() < 1e-3,
+                "frame {frame}: {p0} -> {p} (scale {s})"
+            );
         }
     }
     assert_eq!(clock.time(5), None);
-    assert_eq!(MasterClock::new(1, 2.0, 3.0).expect("valid").time(0), Some(2.0));
+    assert_eq!(
+        MasterClock::new(1, 2.0, 3.0).expect("valid").time(0),
+        Some(2.0)
+    );
 }
 
 #[test]
 fn time_functions_chain_and_cycles_are_errors() {
     // f0 = 2 t; f1 = f0(t)^... : f1 is linear in f0's value with slope f0 itself.
-    let linear = |intercept: Param, slope: Param| FunctionSpec::new(ShapeSpec::Linear { intercept, slope });
+    let linear =
+        |intercept: Param, slope: Param| FunctionSpec::new(ShapeSpec::Linear { intercept, slope });
     let mut stack = Stack {
         functions: vec![
-            TimeFunction { input: Input::Clock, function: linear(0.0.into(), 2.0.into()) },
-            TimeFunction { input: Input::Function(0), function: linear(1.0.into(), Param::Function(0)) },
+            TimeFunction {
+                input: Input::Clock,
+                function: linear(0.0.into(), 2.0.into()),
+            },
+            TimeFunction {
+                input: Input::Function(0),
+                function: linear(1.0.into(), Param::Function(0)),
+            },
         ],
-        entries: vec![EntrySpec::new(DeformationSpec::Twist { axis: Axis::Z, f: FunctionSpec::constant(Param::Function(1)) })],
+        entries: vec![EntrySpec::new(DeformationSpec::Twist {
+            axis: Axis::Z,
+            f: FunctionSpec::constant(Param::Function(1)),
+        })],
     };
     let values = stack.time_values(0.5).expect("valid");
     assert_eq!(values, vec![1.0, 2.0]);
     let resolved = stack.at(0.5).expect("valid");
-    assert!(close3(resolved.map(DVec3::X), DVec3::new(2.0_f64.cos(), 2.0_f64.sin(), 0.0), 1e-15));
+    assert!(close3(
+        resolved.map(DVec3::X),
+        DVec3::new(2.0_f64.cos(), 2.0_f64.sin(), 0.0),
+        1e-15
+    ));
     stack.functions[0].function = linear(0.0.into(), Param::Function(1));
-    assert_eq!(stack.time_values(0.5), Err(DeformError::FunctionCycle { index: 0 }));
+    assert_eq!(
+        stack.time_values(0.5),
+        Err(DeformError::FunctionCycle { index: 0 })
+    );
     stack.functions[0].function = linear(0.0.into(), Param::Function(7));
-    assert!(matches!(stack.time_values(0.5), Err(DeformError::UnknownFunction { index: 7, .. })));
+    assert!(matches!(
+        stack.time_values(0.5),
+        Err(DeformError::UnknownFunction { index: 7, .. })
+    ));
     assert!(stack.time_values(f64::NAN).is_err());
 }
 
@@ -483,20 +635,47 @@ fn hierarchy_child_follows_parent_with_its_extension() {
             kind: EnltKind::Translation,
             selection: Axis::Y,
             application: Axis::X,
-            f: FunctionSpec::new(ShapeSpec::Linear { intercept: 0.0.into(), slope: 1.0.into() }).on(0.0, 1.0, Extension::Clamp),
+            f: FunctionSpec::new(ShapeSpec::Linear {
+                intercept: 0.0.into(),
+                slope: 1.0.into(),
+            })
+            .on(0.0, 1.0, Extension::Clamp),
         })],
     };
     // The child's own transformation lifts it by 1 first (a constant translation along y).
     let own = Stack {
         functions: vec![],
-        entries: vec![EntrySpec::new(DeformationSpec::Enlt { kind: EnltKind::Translation, selection: Axis::Y, application: Axis::Y, f: FunctionSpec::constant(1.0) })],
+        entries: vec![EntrySpec::new(DeformationSpec::Enlt {
+            kind: EnltKind::Translation,
+            selection: Axis::Y,
+            application: Axis::Y,
+            f: FunctionSpec::constant(1.0),
+        })],
     };
-    let child = |extension| Node { stack: own.clone(), parent: Some(0), extension };
-    let h = Hierarchy { nodes: vec![Node { stack: parent, parent: None, extension: None }, child(None), child(Some(Extension::Tangent)), child(Some(Extension::Analytic))] };
+    let child = |extension| Node {
+        stack: own.clone(),
+        parent: Some(0),
+        extension,
+    };
+    let h = Hierarchy {
+        nodes: vec![
+            Node {
+                stack: parent,
+                parent: None,
+                extension: None,
+            },
+            child(None),
+            child(Some(Extension::Tangent)),
+            child(Some(Extension::Analytic)),
+        ],
+    };
     let p = DVec3::new(0.0, 1.0, 0.0);
     for (node, dx) in [(1, 1.0), (2, 2.0), (3, 2.0)] {
         let q = h.at(node, 0.0).expect("valid").map(p);
-        assert!(close3(q, DVec3::new(dx, 2.0, 0.0), 1e-15), "node {node}: {q}");
+        assert!(
+            close3(q, DVec3::new(dx, 2.0, 0.0), 1e-15),
+            "node {node}: {q}"
+        );
     }
     // Bad links are errors, not panics.
     let mut bad = h.clone();
@@ -511,13 +690,32 @@ fn hierarchy_child_follows_parent_with_its_extension() {
 fn initial_list_keeps_successive_transformations_intuitive() {
     // Thesis 2.4.1: a translation of y by f(y) followed by a scaling of x by g(y): g reads the
     // initial y, unless the first step is actualized.
-    let shift = Enlt { kind: EnltKind::Translation, selection: Axis::Y, application: Axis::Y, f: ControlFunction::constant(5.0) };
-    let scale = Enlt { kind: EnltKind::Scaling, selection: Axis::Y, application: Axis::X, f: ControlFunction::linear(0.0, 1.0) };
+    let shift = Enlt {
+        kind: EnltKind::Translation,
+        selection: Axis::Y,
+        application: Axis::Y,
+        f: ControlFunction::constant(5.0),
+    };
+    let scale = Enlt {
+        kind: EnltKind::Scaling,
+        selection: Axis::Y,
+        application: Axis::X,
+        f: ControlFunction::linear(0.0, 1.0),
+    };
     let p = DVec3::new(1.0, 2.0, 0.0);
     let run = |actualize| {
-        ResolvedStack::new(vec![Step { deformation: Deformation::Enlt(shift.clone()), actualize }, Step { deformation: Deformation::Enlt(scale.clone()), actualize: false }])
-            .expect("valid")
-            .map(p)
+        ResolvedStack::new(vec![
+            Step {
+                deformation: Deformation::Enlt(shift.clone()),
+                actualize,
+            },
+            Step {
+                deformation: Deformation::Enlt(scale.clone()),
+                actualize: false,
+            },
+        ])
+        .expect("valid")
+        .map(p)
     };
     assert_eq!(run(false), DVec3::new(2.0, 7.0, 0.0));
     assert_eq!(run(true), DVec3::new(7.0, 7.0, 0.0));
@@ -525,16 +723,49 @@ fn initial_list_keeps_successive_transformations_intuitive() {
 
 #[test]
 fn bad_input_is_rejected_without_panics() {
-    let bad_bend = Bend { selection: Axis::Y, application: Axis::Y, ..Bend::new(0.0, 1.0, 0.0, 1.0) };
+    let bad_bend = Bend {
+        selection: Axis::Y,
+        application: Axis::Y,
+        ..Bend::new(0.0, 1.0, 0.0, 1.0)
+    };
     assert!(bad_bend.validate().is_err());
-    assert!(Bend::new(1.0, 0.0, 0.0, 1.0).validate().is_err() && Bend::new(0.0, 1.0, f64::NAN, 1.0).validate().is_err());
+    assert!(
+        Bend::new(1.0, 0.0, 0.0, 1.0).validate().is_err()
+            && Bend::new(0.0, 1.0, f64::NAN, 1.0).validate().is_err()
+    );
     let _ = Bend::new(1.0, 0.0, 0.0, 1.0).map(DVec3::ONE);
-    assert!(Pinch { axis: Axis::Z, zmin: 1.0, zmax: 0.0, f: ControlFunction::constant(1.0) }.validate().is_err());
-    let drag = |radius, falloff| PointDrag { a: DVec3::ZERO, target: DVec3::X, radius, falloff }.validate();
+    assert!(Pinch {
+        axis: Axis::Z,
+        zmin: 1.0,
+        zmax: 0.0,
+        f: ControlFunction::constant(1.0)
+    }
+    .validate()
+    .is_err());
+    let drag = |radius, falloff| {
+        PointDrag {
+            a: DVec3::ZERO,
+            target: DVec3::X,
+            radius,
+            falloff,
+        }
+        .validate()
+    };
     assert!(drag(0.0, Falloff::Uniform).is_err() && drag(f64::NAN, Falloff::Uniform).is_err());
-    assert!(drag(1.0, Falloff::Convergent { u: 0.0, v: 1.0 }).is_err() && drag(1.0, Falloff::Convergent { u: 1.0, v: -1.0 }).is_err());
-    let flat = Parallelepiped { origin: DVec3::ZERO, s: DVec3::X, t: DVec3::Y, u: DVec3::X + DVec3::Y };
-    assert!(matches!(Ffd::new(flat, [2, 2, 2]), Err(DeformError::DegenerateFrame { .. })));
+    assert!(
+        drag(1.0, Falloff::Convergent { u: 0.0, v: 1.0 }).is_err()
+            && drag(1.0, Falloff::Convergent { u: 1.0, v: -1.0 }).is_err()
+    );
+    let flat = Parallelepiped {
+        origin: DVec3::ZERO,
+        s: DVec3::X,
+        t: DVec3::Y,
+        u: DVec3::X + DVec3::Y,
+    };
+    assert!(matches!(
+        Ffd::new(flat, [2, 2, 2]),
+        Err(DeformError::DegenerateFrame { .. })
+    ));
     let cube = Parallelepiped::axis_aligned(DVec3::ZERO, DVec3::ONE);
     assert!(Ffd::new(cube, [0, 2, 2]).is_err() && CylindricalFfd::new(cube, [1, 2, 1]).is_err());
     assert!(Ffd::from_points(cube, [1, 1, 1], vec![DVec3::ZERO; 7]).is_err());
@@ -544,20 +775,48 @@ fn bad_input_is_rejected_without_panics() {
     let stack = ResolvedStack::default();
     let mut mesh = subdivided_cube(DVec3::ZERO, 1.0, 2, 2, 2).expect("valid");
     mesh.normals.pop();
-    assert!(matches!(stack.deform_mesh(&mesh), Err(DeformError::Mesh(_))));
+    assert!(matches!(
+        stack.deform_mesh(&mesh),
+        Err(DeformError::Mesh(_))
+    ));
     mesh.normals.clear();
-    assert_eq!(stack.deform_mesh(&mesh).expect("no normals is fine").normals, vec![]);
+    assert_eq!(
+        stack
+            .deform_mesh(&mesh)
+            .expect("no normals is fine")
+            .normals,
+        vec![]
+    );
     mesh.positions[0].x = f32::NAN;
-    assert!(matches!(stack.deform_mesh(&mesh), Err(DeformError::Mesh(_))));
+    assert!(matches!(
+        stack.deform_mesh(&mesh),
+        Err(DeformError::Mesh(_))
+    ));
     // Deformations evaluate without panicking on any input.
-    let twist = Twist { axis: Axis::X, f: ControlFunction::new(Shape::BSpline(BSpline::new(3, vec![0.0, 1.0, 2.0]).expect("valid"))) };
+    let twist = Twist {
+        axis: Axis::X,
+        f: ControlFunction::new(Shape::BSpline(
+            BSpline::new(3, vec![0.0, 1.0, 2.0]).expect("valid"),
+        )),
+    };
     for v in [f64::NAN, f64::INFINITY, -1e300] {
         let p = DVec3::splat(v);
-        let _ = (twist.map(p), twist.jacobian(p), twist.inverse(p), bad_bend.map(p));
+        let _ = (
+            twist.map(p),
+            twist.jacobian(p),
+            twist.inverse(p),
+            bad_bend.map(p),
+        );
     }
     // Too large for the GPU.
     let big = Ffd::new(cube, [16, 1, 1]).expect("valid");
-    assert!(matches!(GpuStack::new(&stack_of(Deformation::Ffd(big))), Err(DeformError::Encoding(_))));
-    let huge = Twist { axis: Axis::Z, f: ControlFunction::constant(1e300) };
+    assert!(matches!(
+        GpuStack::new(&stack_of(Deformation::Ffd(big))),
+        Err(DeformError::Encoding(_))
+    ));
+    let huge = Twist {
+        axis: Axis::Z,
+        f: ControlFunction::constant(1e300),
+    };
     assert!(GpuStack::new(&stack_of(Deformation::Twist(huge))).is_err());
 }

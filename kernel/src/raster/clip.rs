@@ -47,7 +47,13 @@ pub fn needs_clipping(v: &[[f32; 4]; 3], guard: f32) -> bool {
 /// Clips polygon `poly[..n]` against one plane into `out`, returning the new count. The
 /// intersection is computed from the inside endpoint, `t = d_in / (d_in - d_out)`, so both
 /// orientations of an edge give the same point.
-fn clip_against(poly: &[[f32; 4]; MAX_POLYGON], n: usize, plane: usize, guard: f32, out: &mut [[f32; 4]; MAX_POLYGON]) -> usize {
+fn clip_against(
+    poly: &[[f32; 4]; MAX_POLYGON],
+    n: usize,
+    plane: usize,
+    guard: f32,
+    out: &mut [[f32; 4]; MAX_POLYGON],
+) -> usize {
     let mut m = 0;
     for i in 0..n {
         let a = poly[i];
@@ -60,7 +66,11 @@ fn clip_against(poly: &[[f32; 4]; MAX_POLYGON], n: usize, plane: usize, guard: f
         }
         // Only a strict crossing makes a new vertex: a vertex exactly on the plane is kept once.
         if ((da > 0.0 && db < 0.0) || (da < 0.0 && db > 0.0)) && m < MAX_POLYGON {
-            out[m] = if da >= 0.0 { lerp(a, b, da / (da - db)) } else { lerp(b, a, db / (db - da)) };
+            out[m] = if da >= 0.0 {
+                lerp(a, b, da / (da - db))
+            } else {
+                lerp(b, a, db / (db - da))
+            };
             m += 1;
         }
     }
@@ -74,7 +84,11 @@ pub fn clip_triangle(v: [[f32; 4]; 3], tri: u32, guard: f32, out: &mut Vec<SubTr
         return;
     }
     if !needs_clipping(&v, guard) {
-        out.push(SubTri { v, tri, pad: [0; 3] });
+        out.push(SubTri {
+            v,
+            tri,
+            pad: [0; 3],
+        });
         return;
     }
     let mut poly = [[0.0_f32; 4]; MAX_POLYGON];
@@ -89,7 +103,11 @@ pub fn clip_triangle(v: [[f32; 4]; 3], tri: u32, guard: f32, out: &mut Vec<SubTr
         }
     }
     for k in 1..n - 1 {
-        out.push(SubTri { v: [poly[0], poly[k], poly[k + 1]], tri, pad: [0; 3] });
+        out.push(SubTri {
+            v: [poly[0], poly[k], poly[k + 1]],
+            tri,
+            pad: [0; 3],
+        });
     }
 }
 
@@ -98,7 +116,11 @@ pub fn clip_triangle(v: [[f32; 4]; 3], tri: u32, guard: f32, out: &mut Vec<SubTr
 pub fn clip_stage(clip: &[[f32; 4]], indices: &[u32], guard: f32) -> Vec<SubTri> {
     let mut out = Vec::with_capacity(indices.len() / 3);
     for (t, idx) in indices.chunks_exact(3).enumerate() {
-        let v = [clip[idx[0] as usize], clip[idx[1] as usize], clip[idx[2] as usize]];
+        let v = [
+            clip[idx[0] as usize],
+            clip[idx[1] as usize],
+            clip[idx[2] as usize],
+        ];
         clip_triangle(v, t as u32, guard, &mut out);
     }
     out
@@ -110,20 +132,36 @@ mod tests {
 
     fn area_ndc(t: &SubTri) -> f32 {
         let p: Vec<[f32; 2]> = t.v.iter().map(|v| [v[0] / v[3], v[1] / v[3]]).collect();
-        0.5 * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]))
+        0.5 * ((p[1][0] - p[0][0]) * (p[2][1] - p[0][1])
+            - (p[2][0] - p[0][0]) * (p[1][1] - p[0][1]))
     }
 
     #[test]
     fn triangle_inside_passes_unchanged() {
-        let v = [[0.0, 0.0, 0.5, 1.0], [0.5, 0.0, 0.5, 1.0], [0.0, 0.5, 0.5, 1.0]];
+        let v = [
+            [0.0, 0.0, 0.5, 1.0],
+            [0.5, 0.0, 0.5, 1.0],
+            [0.0, 0.5, 0.5, 1.0],
+        ];
         let mut out = Vec::new();
         clip_triangle(v, 7, 2.0, &mut out);
-        assert_eq!(out, vec![SubTri { v, tri: 7, pad: [0; 3] }]);
+        assert_eq!(
+            out,
+            vec![SubTri {
+                v,
+                tri: 7,
+                pad: [0; 3]
+            }]
+        );
     }
 
     #[test]
     fn triangle_behind_the_eye_is_culled() {
-        let v = [[0.0, 0.0, -0.5, -1.0], [0.5, 0.0, -0.5, -1.0], [0.0, 0.5, -0.2, -2.0]];
+        let v = [
+            [0.0, 0.0, -0.5, -1.0],
+            [0.5, 0.0, -0.5, -1.0],
+            [0.0, 0.5, -0.2, -2.0],
+        ];
         let mut out = Vec::new();
         clip_triangle(v, 0, 2.0, &mut out);
         assert!(out.is_empty());
@@ -132,7 +170,11 @@ mod tests {
     #[test]
     fn near_crossing_triangle_becomes_fan_in_front_of_the_eye() {
         // One vertex behind the near plane (z < 0): the result is a quad, two triangles.
-        let v = [[0.0, 0.0, -0.5, 0.5], [0.5, 0.0, 0.5, 1.0], [0.0, 0.5, 0.5, 1.0]];
+        let v = [
+            [0.0, 0.0, -0.5, 0.5],
+            [0.5, 0.0, 0.5, 1.0],
+            [0.0, 0.5, 0.5, 1.0],
+        ];
         let mut out = Vec::new();
         clip_triangle(v, 3, 2.0, &mut out);
         assert_eq!(out.len(), 2);
@@ -147,7 +189,11 @@ mod tests {
 
     #[test]
     fn guard_band_crossing_triangle_is_clipped_to_the_guard() {
-        let v = [[-100.0, 0.0, 0.5, 1.0], [100.0, 0.0, 0.5, 1.0], [0.0, 0.5, 0.5, 1.0]];
+        let v = [
+            [-100.0, 0.0, 0.5, 1.0],
+            [100.0, 0.0, 0.5, 1.0],
+            [0.0, 0.5, 0.5, 1.0],
+        ];
         let mut out = Vec::new();
         clip_triangle(v, 0, 4.0, &mut out);
         assert!(!out.is_empty());

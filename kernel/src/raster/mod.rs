@@ -54,7 +54,14 @@ pub fn render_stages(scene: &Scene) -> Result<Stages, SceneError> {
         texels: &prepared.texels,
     };
     let framebuffer = resolve::resolve_stage(&inputs, &vis);
-    Ok(Stages { prepared, clip, subs, setup, vis, framebuffer })
+    Ok(Stages {
+        prepared,
+        clip,
+        subs,
+        setup,
+        vis,
+        framebuffer,
+    })
 }
 
 /// Renders `scene` with the CPU reference z-buffer.

@@ -73,14 +73,25 @@ fn light(l: &Light) -> GpuLight {
             kind: light_kind::DIRECTIONAL,
             ..GpuLight::default()
         },
-        Light::Point { position, color, attenuation } => GpuLight {
+        Light::Point {
+            position,
+            color,
+            attenuation,
+        } => GpuLight {
             position: vec4(position, 1.0),
             color: vec4(color, 0.0),
             attenuation_cutoff: [attenuation[0], attenuation[1], attenuation[2], -1.0],
             kind: light_kind::POINT,
             ..GpuLight::default()
         },
-        Light::Spot { position, direction, color, attenuation, cutoff, exponent } => GpuLight {
+        Light::Spot {
+            position,
+            direction,
+            color,
+            attenuation,
+            cutoff,
+            exponent,
+        } => GpuLight {
             position: vec4(position, 1.0),
             direction: vec4(unit(direction), 0.0),
             color: vec4(color, 0.0),
@@ -100,7 +111,10 @@ fn light(l: &Light) -> GpuLight {
 pub fn eye(camera: &crate::scene::Camera) -> [f32; 4] {
     let e = if camera.parallel {
         let inverse = (camera.projection * camera.view).inverse();
-        (-inverse * DVec4::Z).truncate().normalize_or_zero().extend(0.0)
+        (-inverse * DVec4::Z)
+            .truncate()
+            .normalize_or_zero()
+            .extend(0.0)
     } else {
         camera.view.inverse() * DVec4::W
     };
@@ -121,9 +135,16 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
         })?;
         let normal_matrix = obj.transform.inverse().transpose();
         let mesh = &obj.mesh;
-        let world: Vec<Vec3> = mesh.positions.iter().map(|q| obj.transform.transform_point3(q.as_dvec3()).as_vec3()).collect();
+        let world: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|q| obj.transform.transform_point3(q.as_dvec3()).as_vec3())
+            .collect();
         for (q, n) in world.iter().zip(&mesh.normals) {
-            let wn = normal_matrix.transform_vector3(n.as_dvec3()).normalize_or_zero().as_vec3();
+            let wn = normal_matrix
+                .transform_vector3(n.as_dvec3())
+                .normalize_or_zero()
+                .as_vec3();
             p.positions.extend_from_slice(&q.to_array());
             p.normals.extend_from_slice(&wn.to_array());
         }

@@ -109,7 +109,11 @@ pub struct PixelSample {
 pub fn shade_pixel(inp: &ResolveInputs<'_>, tri: u32, x: u32, y: u32) -> PixelSample {
     let f = inp.frame;
     let t = tri as usize;
-    let idx = [inp.indices[3 * t], inp.indices[3 * t + 1], inp.indices[3 * t + 2]];
+    let idx = [
+        inp.indices[3 * t],
+        inp.indices[3 * t + 1],
+        inp.indices[3 * t + 2],
+    ];
     let c = idx.map(|i| inp.clip[i as usize]);
     let b = barycentrics(c, x, y, f.width, f.height);
     let pos = idx.map(|i| vec3_at(inp.positions, i));
@@ -119,39 +123,85 @@ pub fn shade_pixel(inp: &ResolveInputs<'_>, tri: u32, x: u32, y: u32) -> PixelSa
     let material = &inp.materials[info.material as usize];
     let ambient = Vec3::new(f.ambient[0], f.ambient[1], f.ambient[2]);
     let p = interpolate3(pos, b);
-    let face = Vec3::new(info.face_normal[0], info.face_normal[1], info.face_normal[2]);
-    let sign = if face.dot(view_vector(f.eye, p)) < 0.0 { -1.0 } else { 1.0 };
+    let face = Vec3::new(
+        info.face_normal[0],
+        info.face_normal[1],
+        info.face_normal[2],
+    );
+    let sign = if face.dot(view_vector(f.eye, p)) < 0.0 {
+        -1.0
+    } else {
+        1.0
+    };
     let smooth = || {
         let n = interpolate3(nrm, b).normalize_or_zero();
-        if n == Vec3::ZERO { face * sign } else { n * sign }
+        if n == Vec3::ZERO {
+            face * sign
+        } else {
+            n * sign
+        }
     };
     let (lighting, normal) = match info.shading {
         0 => {
             let centroid = (pos[0] + pos[1] + pos[2]) * (1.0 / 3.0);
             let n = face * sign;
-            (illuminate(ambient, inp.lights, material, centroid, n, view_vector(f.eye, centroid)), n)
+            (
+                illuminate(
+                    ambient,
+                    inp.lights,
+                    material,
+                    centroid,
+                    n,
+                    view_vector(f.eye, centroid),
+                ),
+                n,
+            )
         }
         1 => {
             let at_vertex = |i: usize| {
                 let n = if nrm[i] == Vec3::ZERO { face } else { nrm[i] } * sign;
-                illuminate(ambient, inp.lights, material, pos[i], n, view_vector(f.eye, pos[i]))
+                illuminate(
+                    ambient,
+                    inp.lights,
+                    material,
+                    pos[i],
+                    n,
+                    view_vector(f.eye, pos[i]),
+                )
             };
-            (Lighting::blend([at_vertex(0), at_vertex(1), at_vertex(2)], b), smooth())
+            (
+                Lighting::blend([at_vertex(0), at_vertex(1), at_vertex(2)], b),
+                smooth(),
+            )
         }
         _ => {
             let n = smooth();
-            (illuminate(ambient, inp.lights, material, p, n, view_vector(f.eye, p)), n)
+            (
+                illuminate(ambient, inp.lights, material, p, n, view_vector(f.eye, p)),
+                n,
+            )
         }
     };
     let base = if material.has_texture != 0 {
         let st = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
-        sample_bilinear(inp.texels, material.tex_offset, material.tex_width, material.tex_height, st.x, st.y)
+        sample_bilinear(
+            inp.texels,
+            material.tex_offset,
+            material.tex_width,
+            material.tex_height,
+            st.x,
+            st.y,
+        )
     } else {
         Vec3::new(material.color[0], material.color[1], material.color[2])
     };
     let rgb = base * lighting.diffuse + lighting.specular;
     let view_p = mat_mul(&f.view, [p.x, p.y, p.z, 1.0]);
-    PixelSample { color: [rgb.x, rgb.y, rgb.z, 1.0], depth: -view_p[2], normal: normal.to_array() }
+    PixelSample {
+        color: [rgb.x, rgb.y, rgb.z, 1.0],
+        depth: -view_p[2],
+        normal: normal.to_array(),
+    }
 }
 
 /// Resolves a whole visibility buffer into a framebuffer.

@@ -38,7 +38,11 @@ pub fn signed_area(x: [i32; 3], y: [i32; 3]) -> i64 {
 /// Sets up one sub-triangle for an image of `width` x `height` pixels.
 #[must_use]
 pub fn setup_triangle(t: &SubTri, width: u32, height: u32, cull_backfaces: bool) -> SetupTri {
-    let dropped = SetupTri { tri: t.tri, kind: kind::DROPPED, ..SetupTri::default() };
+    let dropped = SetupTri {
+        tri: t.tri,
+        kind: kind::DROPPED,
+        ..SetupTri::default()
+    };
     let mut x = [0_i32; 3];
     let mut y = [0_i32; 3];
     let mut z = [0.0_f32; 3];
@@ -68,11 +72,17 @@ pub fn setup_triangle(t: &SubTri, width: u32, height: u32, cull_backfaces: bool)
     let min_y = (y[0].min(y[1]).min(y[2]) + half - 1) >> SUBPIXEL_BITS;
     let max_x = (x[0].max(x[1]).max(x[2]) - half) >> SUBPIXEL_BITS;
     let max_y = (y[0].max(y[1]).max(y[2]) - half) >> SUBPIXEL_BITS;
-    let bbox = [min_x.max(0), min_y.max(0), max_x.min(width as i32 - 1), max_y.min(height as i32 - 1)];
+    let bbox = [
+        min_x.max(0),
+        min_y.max(0),
+        max_x.min(width as i32 - 1),
+        max_y.min(height as i32 - 1),
+    ];
     if bbox[0] > bbox[2] || bbox[1] > bbox[3] {
         return dropped;
     }
-    let small = bbox[2] - bbox[0] < SMALL_TRIANGLE_EXTENT && bbox[3] - bbox[1] < SMALL_TRIANGLE_EXTENT;
+    let small =
+        bbox[2] - bbox[0] < SMALL_TRIANGLE_EXTENT && bbox[3] - bbox[1] < SMALL_TRIANGLE_EXTENT;
     SetupTri {
         x,
         y,
@@ -88,8 +98,15 @@ pub fn setup_triangle(t: &SubTri, width: u32, height: u32, cull_backfaces: bool)
 
 /// The setup stage over every sub-triangle.
 #[must_use]
-pub fn setup_stage(subs: &[SubTri], width: u32, height: u32, cull_backfaces: bool) -> Vec<SetupTri> {
-    subs.iter().map(|t| setup_triangle(t, width, height, cull_backfaces)).collect()
+pub fn setup_stage(
+    subs: &[SubTri],
+    width: u32,
+    height: u32,
+    cull_backfaces: bool,
+) -> Vec<SetupTri> {
+    subs.iter()
+        .map(|t| setup_triangle(t, width, height, cull_backfaces))
+        .collect()
 }
 
 #[cfg(test)]
@@ -107,7 +124,15 @@ mod tests {
     #[test]
     fn front_face_has_negative_area_and_is_normalised() {
         // Counter-clockwise in view (y up) is clockwise in the image (y down).
-        let t = SubTri { v: [[-0.5, 0.5, 0.5, 1.0], [0.5, 0.5, 0.5, 1.0], [0.0, -0.5, 0.5, 1.0]], tri: 1, pad: [0; 3] };
+        let t = SubTri {
+            v: [
+                [-0.5, 0.5, 0.5, 1.0],
+                [0.5, 0.5, 0.5, 1.0],
+                [0.0, -0.5, 0.5, 1.0],
+            ],
+            tri: 1,
+            pad: [0; 3],
+        };
         let s = setup_triangle(&t, 64, 64, false);
         assert!(signed_area(s.x, s.y) > 0);
         assert_ne!(s.kind, kind::DROPPED);
@@ -126,7 +151,11 @@ mod tests {
         let w = 8.0;
         let ndc = |p: f32| p / w * 2.0 - 1.0;
         let t = SubTri {
-            v: [[ndc(0.6), ndc(0.6), 0.5, 1.0], [ndc(2.4), ndc(0.6), 0.5, 1.0], [ndc(0.6), ndc(2.4), 0.5, 1.0]],
+            v: [
+                [ndc(0.6), ndc(0.6), 0.5, 1.0],
+                [ndc(2.4), ndc(0.6), 0.5, 1.0],
+                [ndc(0.6), ndc(2.4), 0.5, 1.0],
+            ],
             tri: 0,
             pad: [0; 3],
         };

@@ -21,7 +21,10 @@ pub fn mat_mul(m: &Mat4Columns, p: [f32; 4]) -> [f32; 4] {
 /// Transforms packed `xyz` positions (three floats per vertex) to clip space with `mvp`.
 #[must_use]
 pub fn transform_vertices(mvp: &Mat4Columns, positions: &[f32]) -> Vec<[f32; 4]> {
-    positions.chunks_exact(3).map(|p| mat_mul(mvp, [p[0], p[1], p[2], 1.0])).collect()
+    positions
+        .chunks_exact(3)
+        .map(|p| mat_mul(mvp, [p[0], p[1], p[2], 1.0]))
+        .collect()
 }
 
 #[cfg(test)]
@@ -30,13 +33,26 @@ mod tests {
 
     #[test]
     fn identity_keeps_points_and_sets_w_to_one() {
-        let id = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0]];
-        assert_eq!(transform_vertices(&id, &[1.5, -2.0, 3.25]), vec![[1.5, -2.0, 3.25, 1.0]]);
+        let id = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [0.0, 0.0, 0.0, 1.0],
+        ];
+        assert_eq!(
+            transform_vertices(&id, &[1.5, -2.0, 3.25]),
+            vec![[1.5, -2.0, 3.25, 1.0]]
+        );
     }
 
     #[test]
     fn translation_column_is_added() {
-        let t = [[1.0, 0.0, 0.0, 0.0], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0], [10.0, 20.0, 30.0, 1.0]];
+        let t = [
+            [1.0, 0.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 1.0, 0.0],
+            [10.0, 20.0, 30.0, 1.0],
+        ];
         assert_eq!(mat_mul(&t, [1.0, 2.0, 3.0, 1.0]), [11.0, 22.0, 33.0, 1.0]);
         assert_eq!(mat_mul(&t, [1.0, 2.0, 3.0, 0.0]), [1.0, 2.0, 3.0, 0.0]);
     }

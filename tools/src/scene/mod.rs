@@ -12,8 +12,8 @@ mod check;
 mod file;
 mod lights;
 mod locate;
-mod modelling;
 mod materials;
+mod modelling;
 mod objects;
 
 use std::io::Read;

@@ -44,20 +44,66 @@ pub mod defaults {
 pub fn params(kind: ObjectKind) -> Option<(&'static [&'static str], &'static [&'static str])> {
     use ObjectKind as K;
     Some(match kind {
-        K::BezierSurface => (&["points", "count_u", "count_v", "div_u", "div_v"], &["points", "count_u", "count_v"]),
+        K::BezierSurface => (
+            &["points", "count_u", "count_v", "div_u", "div_v"],
+            &["points", "count_u", "count_v"],
+        ),
         K::BsplineSurface => (
-            &["points", "count_u", "count_v", "order_u", "order_v", "knots_u", "knots_v", "div_u", "div_v"],
+            &[
+                "points", "count_u", "count_v", "order_u", "order_v", "knots_u", "knots_v",
+                "div_u", "div_v",
+            ],
             &["points", "count_u", "count_v"],
         ),
         K::Bilinear => (&["corners", "div_u", "div_v"], &["corners"]),
-        K::Ruled => (&["curve0", "curve1", "order", "knots", "div_u", "div_v"], &["curve0", "curve1"]),
-        K::Revolution => (&["points", "order", "knots", "axis", "div_u", "div_v"], &["points"]),
-        K::TranslationalSweep => (&["curve", "order", "direction", "distance", "div_u", "div_v"], &["curve", "distance"]),
-        K::RotationalSweep => (&["curve", "order", "angle_deg", "div_u", "div_v"], &["curve", "angle_deg"]),
-        K::ConicalSweep => (&["curve", "order", "apex", "top_scale", "div_u", "div_v"], &["curve", "apex"]),
-        K::Terrain => (&["levels", "extent", "amplitude", "hurst", "seed", "subdivision", "epsilon", "max_vertices"], &[]),
-        K::Heightfield => (&["levels", "extent", "amplitude", "hurst", "seed", "subdivision"], &[]),
-        K::Mountain => (&["corners", "div_u", "div_v", "max_height", "hurst", "seed"], &["corners"]),
+        K::Ruled => (
+            &["curve0", "curve1", "order", "knots", "div_u", "div_v"],
+            &["curve0", "curve1"],
+        ),
+        K::Revolution => (
+            &["points", "order", "knots", "axis", "div_u", "div_v"],
+            &["points"],
+        ),
+        K::TranslationalSweep => (
+            &["curve", "order", "direction", "distance", "div_u", "div_v"],
+            &["curve", "distance"],
+        ),
+        K::RotationalSweep => (
+            &["curve", "order", "angle_deg", "div_u", "div_v"],
+            &["curve", "angle_deg"],
+        ),
+        K::ConicalSweep => (
+            &["curve", "order", "apex", "top_scale", "div_u", "div_v"],
+            &["curve", "apex"],
+        ),
+        K::Terrain => (
+            &[
+                "levels",
+                "extent",
+                "amplitude",
+                "hurst",
+                "seed",
+                "subdivision",
+                "epsilon",
+                "max_vertices",
+            ],
+            &[],
+        ),
+        K::Heightfield => (
+            &[
+                "levels",
+                "extent",
+                "amplitude",
+                "hurst",
+                "seed",
+                "subdivision",
+            ],
+            &[],
+        ),
+        K::Mountain => (
+            &["corners", "div_u", "div_v", "max_height", "hurst", "seed"],
+            &["corners"],
+        ),
         _ => return None,
     })
 }
@@ -110,7 +156,10 @@ fn knot_kind(k: Option<&KnotsEntry>) -> KnotKind {
 fn points3(path: &FieldPath, name: &str, v: Option<&Vec<[f64; 3]>>) -> Result<Vec<DVec3>, Invalid> {
     let p = path.key(name);
     let v = v.map_or(&[][..], Vec::as_slice);
-    v.iter().enumerate().map(|(i, &q)| dvec3(&p.index(i), q)).collect()
+    v.iter()
+        .enumerate()
+        .map(|(i, &q)| dvec3(&p.index(i), q))
+        .collect()
 }
 
 fn curve2(path: &FieldPath, entry: &ObjectEntry) -> Result<BSplineCurve2, Invalid> {
@@ -121,13 +170,24 @@ fn curve2(path: &FieldPath, entry: &ObjectEntry) -> Result<BSplineCurve2, Invali
         .unwrap_or_default()
         .iter()
         .enumerate()
-        .map(|(i, q)| Ok(DVec2::new(finite(&p.index(i), q[0])?, finite(&p.index(i), q[1])?)))
+        .map(|(i, q)| {
+            Ok(DVec2::new(
+                finite(&p.index(i), q[0])?,
+                finite(&p.index(i), q[1])?,
+            ))
+        })
         .collect::<Result<Vec<_>, Invalid>>()?;
-    BSplineCurve2::periodic(&pts, entry.order.unwrap_or(defaults::ORDER)).map_err(|e| Invalid { field: p, message: e.to_string() })
+    BSplineCurve2::periodic(&pts, entry.order.unwrap_or(defaults::ORDER)).map_err(|e| Invalid {
+        field: p,
+        message: e.to_string(),
+    })
 }
 
 fn divisions(entry: &ObjectEntry) -> (u32, u32) {
-    (entry.div_u.unwrap_or(defaults::DIVISIONS), entry.div_v.unwrap_or(defaults::DIVISIONS))
+    (
+        entry.div_u.unwrap_or(defaults::DIVISIONS),
+        entry.div_v.unwrap_or(defaults::DIVISIONS),
+    )
 }
 
 /// The mesh of a modelling object (`params(entry.kind)` is `Some`).
@@ -137,30 +197,68 @@ fn divisions(entry: &ObjectEntry) -> (u32, u32) {
 pub fn modelling_mesh(entry: &ObjectEntry, path: &FieldPath) -> Result<Mesh, Invalid> {
     use ObjectKind as K;
     let (du, dv) = divisions(entry);
-    let fail = |e: &dyn std::fmt::Display| Invalid { field: path.clone(), message: e.to_string() };
+    let fail = |e: &dyn std::fmt::Display| Invalid {
+        field: path.clone(),
+        message: e.to_string(),
+    };
     let corners = || -> Result<[DVec3; 4], Invalid> {
         let c = entry.corners.unwrap_or_default();
         let p = path.key("corners");
-        Ok([dvec3(&p.index(0), c[0])?, dvec3(&p.index(1), c[1])?, dvec3(&p.index(2), c[2])?, dvec3(&p.index(3), c[3])?])
+        Ok([
+            dvec3(&p.index(0), c[0])?,
+            dvec3(&p.index(1), c[1])?,
+            dvec3(&p.index(2), c[2])?,
+            dvec3(&p.index(3), c[3])?,
+        ])
     };
     let hurst = entry.hurst.unwrap_or(defaults::HURST);
     let seed = entry.seed.unwrap_or(defaults::SEED);
     match entry.kind {
         K::BezierSurface => {
             let pts = points3(path, "points", entry.points.as_ref())?;
-            bezier_surface_mesh(pts, entry.count_u.unwrap_or(0), entry.count_v.unwrap_or(0), du, dv).map_err(|e| fail(&e))
+            bezier_surface_mesh(
+                pts,
+                entry.count_u.unwrap_or(0),
+                entry.count_v.unwrap_or(0),
+                du,
+                dv,
+            )
+            .map_err(|e| fail(&e))
         }
         K::BsplineSurface => {
             let pts = points3(path, "points", entry.points.as_ref())?;
-            let u = (entry.order_u.unwrap_or(defaults::ORDER), &knot_kind(entry.knots_u.as_ref()));
-            let v = (entry.order_v.unwrap_or(defaults::ORDER), &knot_kind(entry.knots_v.as_ref()));
-            bspline_surface_mesh(pts, entry.count_u.unwrap_or(0), entry.count_v.unwrap_or(0), u, v, du, dv).map_err(|e| fail(&e))
+            let u = (
+                entry.order_u.unwrap_or(defaults::ORDER),
+                &knot_kind(entry.knots_u.as_ref()),
+            );
+            let v = (
+                entry.order_v.unwrap_or(defaults::ORDER),
+                &knot_kind(entry.knots_v.as_ref()),
+            );
+            bspline_surface_mesh(
+                pts,
+                entry.count_u.unwrap_or(0),
+                entry.count_v.unwrap_or(0),
+                u,
+                v,
+                du,
+                dv,
+            )
+            .map_err(|e| fail(&e))
         }
         K::Bilinear => bilinear_mesh(corners()?, du, dv).map_err(|e| fail(&e)),
         K::Ruled => {
             let c0 = points3(path, "curve0", entry.curve0.as_ref())?;
             let c1 = points3(path, "curve1", entry.curve1.as_ref())?;
-            ruled_mesh(c0, c1, entry.order.unwrap_or(defaults::ORDER), &knot_kind(entry.knots.as_ref()), du, dv).map_err(|e| fail(&e))
+            ruled_mesh(
+                c0,
+                c1,
+                entry.order.unwrap_or(defaults::ORDER),
+                &knot_kind(entry.knots.as_ref()),
+                du,
+                dv,
+            )
+            .map_err(|e| fail(&e))
         }
         K::Revolution => {
             let profile = points3(path, "points", entry.points.as_ref())?;
@@ -169,45 +267,80 @@ pub fn modelling_mesh(entry: &ObjectEntry, path: &FieldPath) -> Result<Mesh, Inv
                 AxisName::Y => Axis::Y,
                 AxisName::Z => Axis::Z,
             };
-            revolution_mesh(profile, entry.order.unwrap_or(defaults::ORDER), &knot_kind(entry.knots.as_ref()), axis, du, dv)
-                .map_err(|e| fail(&e))
+            revolution_mesh(
+                profile,
+                entry.order.unwrap_or(defaults::ORDER),
+                &knot_kind(entry.knots.as_ref()),
+                axis,
+                du,
+                dv,
+            )
+            .map_err(|e| fail(&e))
         }
         K::TranslationalSweep => {
-            let dir = dvec3(&path.key("direction"), entry.direction.unwrap_or([0.0, 0.0, 1.0]))?;
+            let dir = dvec3(
+                &path.key("direction"),
+                entry.direction.unwrap_or([0.0, 0.0, 1.0]),
+            )?;
             let distance = positive(&path.key("distance"), entry.distance.unwrap_or(0.0))?;
-            TranslationalSweep::new(curve2(path, entry)?, dir, distance).and_then(|s| s.solid(du, dv)).map_err(|e| fail(&e))
+            TranslationalSweep::new(curve2(path, entry)?, dir, distance)
+                .and_then(|s| s.solid(du, dv))
+                .map_err(|e| fail(&e))
         }
         K::RotationalSweep => {
-            let angle = finite(&path.key("angle_deg"), entry.angle_deg.unwrap_or(0.0))?.to_radians();
-            RotationalSweep::new(curve2(path, entry)?, angle).and_then(|s| s.solid(du, dv)).map_err(|e| fail(&e))
+            let angle =
+                finite(&path.key("angle_deg"), entry.angle_deg.unwrap_or(0.0))?.to_radians();
+            RotationalSweep::new(curve2(path, entry)?, angle)
+                .and_then(|s| s.solid(du, dv))
+                .map_err(|e| fail(&e))
         }
         K::ConicalSweep => {
             let apex = dvec3(&path.key("apex"), entry.apex.unwrap_or_default())?;
             let top = finite(&path.key("top_scale"), entry.top_scale.unwrap_or(0.0))?;
-            ConicalSweep::new(curve2(path, entry)?, apex, top).and_then(|s| s.solid(du, dv)).map_err(|e| fail(&e))
+            ConicalSweep::new(curve2(path, entry)?, apex, top)
+                .and_then(|s| s.solid(du, dv))
+                .map_err(|e| fail(&e))
         }
         K::Terrain | K::Heightfield => {
             let extent = entry.extent.unwrap_or(defaults::EXTENT);
-            let size = DVec2::new(positive(&path.key("extent").index(0), extent[0])?, positive(&path.key("extent").index(1), extent[1])?);
+            let size = DVec2::new(
+                positive(&path.key("extent").index(0), extent[0])?,
+                positive(&path.key("extent").index(1), extent[1])?,
+            );
             let method = match entry.subdivision.unwrap_or(SubdivisionName::DiamondSquare) {
                 SubdivisionName::Midpoint => Subdivision::MidpointDisplacement,
                 SubdivisionName::DiamondSquare => Subdivision::DiamondSquare,
             };
             let levels = entry.levels.unwrap_or(defaults::LEVELS);
             let amplitude = entry.amplitude.unwrap_or(defaults::AMPLITUDE);
-            let field = fractal_heightfield(levels, size, amplitude, hurst, seed, method).map_err(|e| fail(&e))?;
+            let field = fractal_heightfield(levels, size, amplitude, hurst, seed, method)
+                .map_err(|e| fail(&e))?;
             if entry.kind == K::Heightfield {
                 return field.to_mesh().map_err(|e| fail(&e));
             }
             let eps = entry.epsilon.unwrap_or(defaults::EPSILON);
             if !(eps >= 0.0 && eps.is_finite()) {
-                return invalid(&path.key("epsilon"), format!("must be finite and >= 0, got {eps}"));
+                return invalid(
+                    &path.key("epsilon"),
+                    format!("must be finite and >= 0, got {eps}"),
+                );
             }
-            tin_mesh(&field, eps, entry.max_vertices.unwrap_or(defaults::MAX_VERTICES)).map_err(|e| fail(&e))
+            tin_mesh(
+                &field,
+                eps,
+                entry.max_vertices.unwrap_or(defaults::MAX_VERTICES),
+            )
+            .map_err(|e| fail(&e))
         }
-        K::Mountain => {
-            fractal_mountain(corners()?, du, dv, entry.max_height.unwrap_or(defaults::MAX_HEIGHT), hurst, seed).map_err(|e| fail(&e))
-        }
+        K::Mountain => fractal_mountain(
+            corners()?,
+            du,
+            dv,
+            entry.max_height.unwrap_or(defaults::MAX_HEIGHT),
+            hurst,
+            seed,
+        )
+        .map_err(|e| fail(&e)),
         _ => invalid(path, "not a modelling object"),
     }
 }

@@ -64,7 +64,14 @@ struct Inputs<'c> {
 
 impl<'c> Inputs<'c> {
     fn upload(ctx: &'c Context, p: &Prepared, frame: &FrameParams) -> Result<Self> {
-        let lights: &[GpuLight] = if p.lights.is_empty() { &[GpuLight { kind: 0, ..bytemuck::Zeroable::zeroed() }] } else { &p.lights };
+        let lights: &[GpuLight] = if p.lights.is_empty() {
+            &[GpuLight {
+                kind: 0,
+                ..bytemuck::Zeroable::zeroed()
+            }]
+        } else {
+            &p.lights
+        };
         Ok(Self {
             frame: Buffer::from_slice(ctx, "zbuffer.frame", std::slice::from_ref(frame))?,
             positions: Buffer::from_slice(ctx, "zbuffer.positions", &p.positions)?,
@@ -91,8 +98,20 @@ impl<'c> ZBuffer<'c> {
             vertex: VertexStage::new(ctx)?,
             clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 5, 0)?,
             setup: ComputePipeline::new(ctx, "zbuffer.setup", s::ZBUFFER_SETUP, 5, 0)?,
-            raster_small: ComputePipeline::new(ctx, "zbuffer.raster_small", s::ZBUFFER_RASTER_SMALL, 4, 0)?,
-            raster_tiles: ComputePipeline::new(ctx, "zbuffer.raster_tiles", s::ZBUFFER_RASTER_TILES, 5, 0)?,
+            raster_small: ComputePipeline::new(
+                ctx,
+                "zbuffer.raster_small",
+                s::ZBUFFER_RASTER_SMALL,
+                4,
+                0,
+            )?,
+            raster_tiles: ComputePipeline::new(
+                ctx,
+                "zbuffer.raster_tiles",
+                s::ZBUFFER_RASTER_TILES,
+                5,
+                0,
+            )?,
             resolve: ComputePipeline::new(ctx, "zbuffer.resolve", s::ZBUFFER_RESOLVE, 14, 0)?,
             keep: false,
         })
@@ -138,40 +157,106 @@ impl<'c> ZBuffer<'c> {
             ("clip-space vertices (16 bytes per vertex)", verts * 16),
             ("sub-triangles (64 bytes each)", cap * 64),
             ("vertex positions", p.positions.len() as u64 * 4),
-            ("triangle data (32 bytes per triangle)", p.tris.len() as u64 * 32),
+            (
+                "triangle data (32 bytes per triangle)",
+                p.tris.len() as u64 * 32,
+            ),
             ("texels", p.texels.len() as u64 * 16),
         ] {
             ctx.check_storage_range(what, bytes)?;
             ctx.check_allocation(what, bytes)?;
         }
         let inputs = Inputs::upload(ctx, p, frame)?;
-        let scratch = if self.keep { MemoryLocation::GpuToCpu } else { MemoryLocation::GpuOnly };
+        let scratch = if self.keep {
+            MemoryLocation::GpuToCpu
+        } else {
+            MemoryLocation::GpuOnly
+        };
         let clip = Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?;
         let subs = Buffer::new(ctx, "zbuffer.subs", cap * 64, MemoryLocation::GpuOnly)?;
         let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
         let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
         let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
         let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
-        let color = Buffer::new(ctx, "zbuffer.out_color", pixels * 16, MemoryLocation::GpuToCpu)?;
-        let normal_depth = Buffer::new(ctx, "zbuffer.out_normal_depth", pixels * 16, MemoryLocation::GpuToCpu)?;
+        let color = Buffer::new(
+            ctx,
+            "zbuffer.out_color",
+            pixels * 16,
+            MemoryLocation::GpuToCpu,
+        )?;
+        let normal_depth = Buffer::new(
+            ctx,
+            "zbuffer.out_normal_depth",
+            pixels * 16,
+            MemoryLocation::GpuToCpu,
+        )?;
         let ids = Buffer::new(ctx, "zbuffer.out_ids", pixels * 8, MemoryLocation::GpuToCpu)?;
 
         let mut batch = Batch::new(ctx, "zbuffer")?;
         batch.fill(&counters, 0);
         batch.fill(&vis, u32::MAX);
-        self.vertex.record(&mut batch, &frame.view_proj, &inputs.positions, &clip, frame.vertex_count)?;
+        self.vertex.record(
+            &mut batch,
+            &frame.view_proj,
+            &inputs.positions,
+            &clip,
+            frame.vertex_count,
+        )?;
         let tri_groups = frame.triangle_count.div_ceil(TRIANGLE_GROUP);
-        batch.dispatch(&self.clip, &[&inputs.frame, &clip, &inputs.indices, &subs, &counters], &[], [tri_groups, 1, 1], "zbuffer.clip")?;
+        batch.dispatch(
+            &self.clip,
+            &[&inputs.frame, &clip, &inputs.indices, &subs, &counters],
+            &[],
+            [tri_groups, 1, 1],
+            "zbuffer.clip",
+        )?;
         let sub_groups = frame.sub_capacity.div_ceil(TRIANGLE_GROUP);
-        batch.dispatch(&self.setup, &[&inputs.frame, &subs, &counters, &setup, &large], &[], [sub_groups, 1, 1], "zbuffer.setup")?;
-        batch.dispatch(&self.raster_small, &[&inputs.frame, &counters, &setup, &vis], &[], [sub_groups, 1, 1], "zbuffer.raster_small")?;
+        batch.dispatch(
+            &self.setup,
+            &[&inputs.frame, &subs, &counters, &setup, &large],
+            &[],
+            [sub_groups, 1, 1],
+            "zbuffer.setup",
+        )?;
+        batch.dispatch(
+            &self.raster_small,
+            &[&inputs.frame, &counters, &setup, &vis],
+            &[],
+            [sub_groups, 1, 1],
+            "zbuffer.raster_small",
+        )?;
         let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
-        batch.dispatch(&self.raster_tiles, &[&inputs.frame, &counters, &setup, &large, &vis], &[], tiles, "zbuffer.raster_tiles")?;
-        let groups = [frame.width.div_ceil(RESOLVE_GROUP), frame.height.div_ceil(RESOLVE_GROUP), 1];
+        batch.dispatch(
+            &self.raster_tiles,
+            &[&inputs.frame, &counters, &setup, &large, &vis],
+            &[],
+            tiles,
+            "zbuffer.raster_tiles",
+        )?;
+        let groups = [
+            frame.width.div_ceil(RESOLVE_GROUP),
+            frame.height.div_ceil(RESOLVE_GROUP),
+            1,
+        ];
         let i = &inputs;
         batch.dispatch(
             &self.resolve,
-            &[&i.frame, &vis, &clip, &i.positions, &i.normals, &i.uvs, &i.indices, &i.tris, &i.materials, &i.lights, &i.texels, &color, &normal_depth, &ids],
+            &[
+                &i.frame,
+                &vis,
+                &clip,
+                &i.positions,
+                &i.normals,
+                &i.uvs,
+                &i.indices,
+                &i.tris,
+                &i.materials,
+                &i.lights,
+                &i.texels,
+                &color,
+                &normal_depth,
+                &ids,
+            ],
             &[],
             groups,
             "zbuffer.resolve",
@@ -195,7 +280,18 @@ impl<'c> ZBuffer<'c> {
             id: id_pairs.iter().map(|v| v[0]).collect(),
             prim: id_pairs.iter().map(|v| v[1]).collect(),
         };
-        let (visibility, clip_out) = if self.keep { (Some(vis.read(n)?), Some(clip.read(verts as usize)?)) } else { (None, None) };
-        Ok(Rendered { framebuffer, timings, sub_triangles, large_triangles, visibility, clip: clip_out })
+        let (visibility, clip_out) = if self.keep {
+            (Some(vis.read(n)?), Some(clip.read(verts as usize)?))
+        } else {
+            (None, None)
+        };
+        Ok(Rendered {
+            framebuffer,
+            timings,
+            sub_triangles,
+            large_triangles,
+            visibility,
+            clip: clip_out,
+        })
     }
 }
