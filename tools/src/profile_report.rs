@@ -37,7 +37,12 @@
 //!       "driver": null | { "runs", "median_ns", "min_ns", "max_ns", "relative_spread" },
 //!                                       // the device's graphics pipeline, same triangles
 //!       "driver_over_compute": null | number, // driver median / compute median (> 1: compute faster)
-//!       "agreement": null | number      // share of pixels with the same triangle
+//!       "agreement": null | number,     // share of pixels with the same triangle
+//!       "wall": {                       // host wall clock of whole frames (uploads and
+//!         "compute_median_ns": number,  //   read-back included): a check on the GPU
+//!         "driver_median_ns": null | number, // timestamps
+//!         "driver_over_compute": null | number
+//!       }
 //!     },
 //!     "raytrace": null | {
 //!       "lights": int, "max_depth": int, "shadows": bool,
@@ -188,6 +193,19 @@ pub struct ZBufferExtra {
     pub driver_over_compute: Option<f64>,
     /// Share of pixels where both found the same triangle.
     pub agreement: Option<f64>,
+    /// Host wall-clock times of whole frames (uploads and read-back included).
+    pub wall: WallClock,
+}
+
+/// Host wall-clock medians of whole frames, a check on the GPU timestamps.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WallClock {
+    /// Compute z-buffer frame (flattening, uploads, dispatches, read-back).
+    pub compute_median_ns: f64,
+    /// Driver-rasterizer frame (uploads, draw, read-back).
+    pub driver_median_ns: Option<f64>,
+    /// Driver median / compute median.
+    pub driver_over_compute: Option<f64>,
 }
 
 /// The BVH of a ray-tracing profile.
@@ -366,6 +384,15 @@ impl KernelReport {
             driver: p.driver.as_ref().map(Into::into),
             driver_over_compute: finite(p.ratio()),
             agreement: p.agreement,
+            wall: WallClock {
+                compute_median_ns: p.wall.median_ns,
+                driver_median_ns: p.driver_wall.as_ref().map(|d| d.median_ns),
+                driver_over_compute: finite(
+                    p.driver_wall
+                        .as_ref()
+                        .map(|d| d.median_ns / p.wall.median_ns),
+                ),
+            },
         });
         r.phases.push(compute(&p.runs, "compute"));
         if let Some(times) = &p.driver_times {
@@ -532,6 +559,13 @@ impl ProfileReport {
                     }
                     None => out.push("  driver rasterizer: not available on this device".into()),
                 }
+                let w = &z.wall;
+                out.push(format!(
+                    "  wall clock per frame (uploads and read-back included): compute {:.3} ms, driver {}; driver / compute {}",
+                    w.compute_median_ns / 1e6,
+                    w.driver_median_ns.map_or("n/a".into(), |d| format!("{:.3} ms", d / 1e6)),
+                    w.driver_over_compute.map_or("n/a".into(), |r| format!("{r:.3}")),
+                ));
             }
             if let Some(rt) = &p.raytrace {
                 let b = &rt.bvh;

@@ -133,6 +133,13 @@ pub struct ZBufferProfile {
     pub driver_times: Option<Vec<f64>>,
     /// Share of pixels where the driver's triangle id equals the compute `prim`.
     pub agreement: Option<f64>,
+    /// Host wall-clock time of one whole compute render (flattening, uploads, every
+    /// dispatch, read-back), per timed run: a check on the GPU timestamps, which lavapipe
+    /// reports implausibly for very short dispatches.
+    pub wall: Stats,
+    /// Host wall-clock time of one whole driver-rasterizer frame (uploads, draw, id
+    /// read-back), per timed run.
+    pub driver_wall: Option<Stats>,
 }
 
 impl ZBufferProfile {
@@ -214,15 +221,37 @@ pub fn profile_zbuffer(
     mut progress: impl FnMut(&str),
 ) -> Result<ZBufferProfile> {
     let zbuffer = ZBuffer::new(ctx)?;
+    let mut wall = Vec::new();
     let (timed, last) = timed_runs("zbuffer", warmup, runs, &mut progress, || {
+        let start = std::time::Instant::now();
         let r = zbuffer.render(scene)?;
+        wall.push(start.elapsed().as_secs_f64() * 1e9);
         Ok((r.timings.clone(), r))
     })?;
+    // The closure also ran for the warm-up renders; keep the timed ones.
+    let wall = Stats::of(&wall[wall.len().saturating_sub(timed.len())..]);
     let prepared = prepare(scene)?;
+    let mut driver_wall = None;
     let (driver_times, agreement) = match DriverRaster::new(ctx) {
         Ok(d) => {
             progress("driver rasterizer");
             let f = &prepared.frame;
+            let mut frames = Vec::new();
+            for i in 0..warmup + timed.len() as u32 {
+                let start = std::time::Instant::now();
+                d.run(
+                    &prepared.positions,
+                    &prepared.indices,
+                    &f.view_proj,
+                    f.width,
+                    f.height,
+                    1,
+                )?;
+                if i >= warmup {
+                    frames.push(start.elapsed().as_secs_f64() * 1e9);
+                }
+            }
+            driver_wall = Some(Stats::of(&frames));
             let count = warmup + timed.len() as u32;
             let run = d.run(
                 &prepared.positions,
@@ -260,6 +289,8 @@ pub fn profile_zbuffer(
         driver: driver_times.as_deref().map(Stats::of),
         driver_times,
         agreement,
+        wall,
+        driver_wall,
     })
 }
 
