@@ -7,6 +7,7 @@ use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::{self as proj, OrthoView, ViewBox};
 use imsynth_kernel::raster::coverage::cover;
+use imsynth_kernel::raster::layout::SetupTri;
 use imsynth_kernel::raster::render_stages;
 use imsynth_kernel::raster::setup::kind;
 use imsynth_kernel::scene::{Camera, Scene};
@@ -304,6 +305,21 @@ fn textured_quad_matches() {
     gpu_equals_cpu(&scene);
 }
 
+/// How many set-up triangles cover each pixel centre (the coverage test of both raster paths).
+fn coverage_counts(setup: &[SetupTri], width: usize, height: usize) -> Vec<u32> {
+    let mut count = vec![0_u32; width * height];
+    for t in setup.iter().filter(|t| t.kind != kind::DROPPED) {
+        for py in t.bbox[1]..=t.bbox[3] {
+            for px in t.bbox[0]..=t.bbox[2] {
+                if cover(t, px, py).is_some() {
+                    count[py as usize * width + px as usize] += 1;
+                }
+            }
+        }
+    }
+    count
+}
+
 #[test]
 fn closed_mesh_with_culling_covers_each_pixel_once() {
     let mut scene = scene_with(
@@ -317,16 +333,7 @@ fn closed_mesh_with_culling_covers_each_pixel_once() {
     );
     scene.cull_backfaces = true;
     let cpu = render_stages(&scene).expect("cpu");
-    let mut count = vec![0_u32; 64 * 48];
-    for t in cpu.setup.iter().filter(|t| t.kind != kind::DROPPED) {
-        for py in t.bbox[1]..=t.bbox[3] {
-            for px in t.bbox[0]..=t.bbox[2] {
-                if cover(t, px, py).is_some() {
-                    count[py as usize * 64 + px as usize] += 1;
-                }
-            }
-        }
-    }
+    let count = coverage_counts(&cpu.setup, 64, 48);
     // Pixels strictly inside the silhouette (a disc of radius ~0.9 of the projected sphere)
     // must be covered exactly once by the front faces; none may be covered twice.
     assert!(
@@ -372,16 +379,7 @@ fn screen_filling_grid_covers_each_pixel_exactly_once() {
         vec![(triangle_soup(&tris), ShadingMode::Flat)],
     );
     let cpu = render_stages(&scene).expect("cpu");
-    let mut count = vec![0_u32; 64 * 48];
-    for t in cpu.setup.iter().filter(|t| t.kind != kind::DROPPED) {
-        for py in t.bbox[1]..=t.bbox[3] {
-            for px in t.bbox[0]..=t.bbox[2] {
-                if cover(t, px, py).is_some() {
-                    count[py as usize * 64 + px as usize] += 1;
-                }
-            }
-        }
-    }
+    let count = coverage_counts(&cpu.setup, 64, 48);
     assert!(
         count.iter().all(|&c| c == 1),
         "coverage counts: {:?}",

@@ -5,6 +5,7 @@
 //! `imsynth_kernel::trace`, and results agree with it (hit triangles exactly, colours within
 //! float rounding).
 
+use crate::output::Outputs;
 use crate::{
     Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, VkError,
 };
@@ -132,24 +133,7 @@ impl<'c> RayTracer<'c> {
         let lights = Buffer::from_slice(ctx, "raytrace.lights", lights)?;
         let texels = Buffer::from_slice(ctx, "raytrace.texels", &p.texels)?;
         let pixels = u64::from(f.width) * u64::from(f.height);
-        let color = Buffer::new(
-            ctx,
-            "raytrace.out_color",
-            pixels * 16,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let normal_depth = Buffer::new(
-            ctx,
-            "raytrace.out_normal_depth",
-            pixels * 16,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let ids = Buffer::new(
-            ctx,
-            "raytrace.out_ids",
-            pixels * 8,
-            MemoryLocation::GpuToCpu,
-        )?;
+        let out = Outputs::new(ctx, "raytrace", pixels)?;
 
         let mut batch = Batch::new(ctx, "raytrace")?;
         let groups = [
@@ -173,28 +157,16 @@ impl<'c> RayTracer<'c> {
                 &rt_materials,
                 &lights,
                 &texels,
-                &color,
-                &normal_depth,
-                &ids,
+                &out.color,
+                &out.normal_depth,
+                &out.ids,
             ],
             &[],
             groups,
             "raytrace.render",
         )?;
         let timings = batch.submit()?;
-        let n = pixels as usize;
-        let colors: Vec<[f32; 4]> = color.read(n)?;
-        let nd: Vec<[f32; 4]> = normal_depth.read(n)?;
-        let id_pairs: Vec<[u32; 2]> = ids.read(n)?;
-        let framebuffer = Framebuffer {
-            width: f.width,
-            height: f.height,
-            color: colors,
-            depth: nd.iter().map(|v| v[3]).collect(),
-            normal: nd.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            id: id_pairs.iter().map(|v| v[0]).collect(),
-            prim: id_pairs.iter().map(|v| v[1]).collect(),
-        };
+        let framebuffer = out.read(f.width, f.height)?;
         Ok(Traced {
             framebuffer,
             timings,

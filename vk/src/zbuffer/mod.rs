@@ -5,6 +5,7 @@
 
 pub mod vertex;
 
+use crate::output::Outputs;
 use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result};
 use imsynth_kernel::image::Framebuffer;
 use imsynth_kernel::raster::layout::{FrameParams, GpuLight};
@@ -178,19 +179,7 @@ impl<'c> ZBuffer<'c> {
         let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
         let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
         let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
-        let color = Buffer::new(
-            ctx,
-            "zbuffer.out_color",
-            pixels * 16,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let normal_depth = Buffer::new(
-            ctx,
-            "zbuffer.out_normal_depth",
-            pixels * 16,
-            MemoryLocation::GpuToCpu,
-        )?;
-        let ids = Buffer::new(ctx, "zbuffer.out_ids", pixels * 8, MemoryLocation::GpuToCpu)?;
+        let out = Outputs::new(ctx, "zbuffer", pixels)?;
 
         let mut batch = Batch::new(ctx, "zbuffer")?;
         batch.fill(&counters, 0);
@@ -253,9 +242,9 @@ impl<'c> ZBuffer<'c> {
                 &i.materials,
                 &i.lights,
                 &i.texels,
-                &color,
-                &normal_depth,
-                &ids,
+                &out.color,
+                &out.normal_depth,
+                &out.ids,
             ],
             &[],
             groups,
@@ -268,18 +257,7 @@ impl<'c> ZBuffer<'c> {
             [c[0], c[1]]
         };
         let n = pixels as usize;
-        let colors: Vec<[f32; 4]> = color.read(n)?;
-        let nd: Vec<[f32; 4]> = normal_depth.read(n)?;
-        let id_pairs: Vec<[u32; 2]> = ids.read(n)?;
-        let framebuffer = Framebuffer {
-            width: frame.width,
-            height: frame.height,
-            color: colors,
-            depth: nd.iter().map(|v| v[3]).collect(),
-            normal: nd.iter().map(|v| [v[0], v[1], v[2]]).collect(),
-            id: id_pairs.iter().map(|v| v[0]).collect(),
-            prim: id_pairs.iter().map(|v| v[1]).collect(),
-        };
+        let framebuffer = out.read(frame.width, frame.height)?;
         let (visibility, clip_out) = if self.keep {
             (Some(vis.read(n)?), Some(clip.read(verts as usize)?))
         } else {
