@@ -2,6 +2,8 @@
 // Clip stage (DESIGN §3.2). CPU twin: imsynth_kernel::raster::clip (same plane order, same
 // intersection formula). Sub-triangles are appended with an atomic counter: their order
 // varies, but the visibility buffer does not depend on it (minimum of keys).
+#extension GL_KHR_shader_subgroup_arithmetic : require
+#extension GL_KHR_shader_subgroup_ballot : require
 #include "zbuffer.glsl"
 
 layout(local_size_x = 64) in;
@@ -30,8 +32,21 @@ vec4 lerp4(vec4 a, vec4 b, float t) {
     return r;
 }
 
-void emit(vec4 a, vec4 b, vec4 c, uint tri) {
-    uint slot = atomicAdd(counters[COUNTER_SUBS], 1u);
+// Reserves `n` consecutive sub-triangle slots with one atomic per subgroup (the subgroup's
+// counts summed, each invocation at its exclusive prefix): a million triangles would
+// otherwise contend on a single counter. Slot order varies run to run; the visibility buffer
+// does not depend on it.
+uint reserve(uint n) {
+    uint total = subgroupAdd(n);
+    uint offset = subgroupExclusiveAdd(n);
+    uint first = 0u;
+    if (subgroupElect()) {
+        first = atomicAdd(counters[COUNTER_SUBS], total);
+    }
+    return subgroupBroadcastFirst(first) + offset;
+}
+
+void emit(uint slot, vec4 a, vec4 b, vec4 c, uint tri) {
     if (slot < frame.sub_capacity) {
         SubTri s;
         s.v[0] = a;
@@ -63,7 +78,7 @@ void main() {
         }
     }
     if (!needs) {
-        emit(v[0], v[1], v[2], t);
+        emit(reserve(1u), v[0], v[1], v[2], t);
         return;
     }
     vec4 poly[MAX_POLYGON];
@@ -96,7 +111,8 @@ void main() {
             return;
         }
     }
+    uint first = reserve(uint(n - 2));
     for (int k = 1; k < n - 1; ++k) {
-        emit(poly[0], poly[k], poly[k + 1], t);
+        emit(first + uint(k - 1), poly[0], poly[k], poly[k + 1], t);
     }
 }

@@ -121,6 +121,9 @@ pub struct DeviceInfo {
     /// Whether `geometryShader` is supported (enabled when present; the benchmark's
     /// driver-rasterizer reference needs it for `gl_PrimitiveID` in fragment shaders).
     pub geometry_shader: bool,
+    /// Whether compute shaders have basic, arithmetic and ballot subgroup operations (the
+    /// clip stage reserves output slots with one atomic per subgroup).
+    pub subgroup_append: bool,
 }
 
 impl std::fmt::Display for DeviceInfo {
@@ -190,7 +193,10 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         .max()
         .unwrap_or(0);
     let mut m3 = vk::PhysicalDeviceMaintenance3Properties::default();
-    let mut p2 = vk::PhysicalDeviceProperties2::default().push_next(&mut m3);
+    let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
+    let mut p2 = vk::PhysicalDeviceProperties2::default()
+        .push_next(&mut m3)
+        .push_next(&mut subgroup);
     // SAFETY: as above.
     unsafe { instance.get_physical_device_properties2(pd, &mut p2) };
     let driver_name = cstr_field(&driver.driver_name);
@@ -208,6 +214,14 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         timestamp_period_ns: props.limits.timestamp_period,
         buffer_int64_atomics: int64 && f12.shader_buffer_int64_atomics == vk::TRUE,
         geometry_shader,
+        subgroup_append: subgroup
+            .supported_stages
+            .contains(vk::ShaderStageFlags::COMPUTE)
+            && subgroup.supported_operations.contains(
+                vk::SubgroupFeatureFlags::BASIC
+                    | vk::SubgroupFeatureFlags::ARITHMETIC
+                    | vk::SubgroupFeatureFlags::BALLOT,
+            ),
     }
 }
 
@@ -394,6 +408,12 @@ impl Context {
             None
         };
         let (physical_device, info) = pick_device(&instance, options.device.as_deref())?;
+        if !info.subgroup_append {
+            return Err(VkError::MissingFeature {
+                device: info.name,
+                feature: "subgroup basic, arithmetic and ballot operations in compute shaders",
+            });
+        }
         if !info.buffer_int64_atomics {
             return Err(VkError::MissingFeature {
                 device: info.name,
