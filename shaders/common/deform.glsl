@@ -5,7 +5,10 @@
 // fused into an FMA.
 //
 // Declares the read-only buffers `records[]` (binding DEFORM_RECORDS_BINDING, default 0) and
-// `data[]` (binding DEFORM_DATA_BINDING, default 1).
+// `data[]` (binding DEFORM_DATA_BINDING, default 1). DEFORM_KINDS (a mask of the DEFORM_GROUP_*
+// values, default all) selects which record kinds are compiled: a GPU that runs every branch
+// under an execution mask (llvmpipe) pays only for those. With DEFORM_APPLY defined this file
+// also holds the kernel's main() (shaders/deform/apply*.comp).
 #ifndef IMSYNTH_DEFORM_GLSL
 #define IMSYNTH_DEFORM_GLSL
 
@@ -14,6 +17,15 @@
 #endif
 #ifndef DEFORM_DATA_BINDING
 #define DEFORM_DATA_BINDING 1
+#endif
+
+// kernel::deform::gpu::group.
+#define DEFORM_GROUP_SELECTION 1
+#define DEFORM_GROUP_DRAG 2
+#define DEFORM_GROUP_FFD 4
+#define DEFORM_GROUP_CYLINDRICAL 8
+#ifndef DEFORM_KINDS
+#define DEFORM_KINDS 15
 #endif
 
 struct GpuFunction {
@@ -38,8 +50,8 @@ struct GpuRecord {
     GpuFunction g;
 };
 
-layout(std430, binding = DEFORM_RECORDS_BINDING) readonly buffer DeformRecords { GpuRecord records[]; };
-layout(std430, binding = DEFORM_DATA_BINDING) readonly buffer DeformData { float data[]; };
+layout(std430, binding = DEFORM_RECORDS_BINDING) restrict readonly buffer DeformRecords { GpuRecord records[]; };
+layout(std430, binding = DEFORM_DATA_BINDING) restrict readonly buffer DeformData { float data[]; };
 
 const uint KIND_TAPER = 0u;
 const uint KIND_TWIST = 1u;
@@ -67,6 +79,21 @@ const uint FLAG_ACTUALIZE = 1u;
 const float DEFORM_TAU = 6.28318530717958647692;
 // kernel::deform::cylindrical::AXIS_RADIUS.
 const float AXIS_RADIUS = 1e-6;
+
+// Component i of v, and v with component i replaced: selects instead of dynamic indexing (which
+// llvmpipe turns into per-lane memory accesses). The twin indexes; the data moved is the same.
+float component(vec3 v, uint i) {
+    return i == 0u ? v.x : (i == 1u ? v.y : v.z);
+}
+
+vec3 with_component(vec3 v, uint i, float x) {
+    return vec3(i == 0u ? x : v.x, i == 1u ? x : v.y, i == 2u ? x : v.z);
+}
+
+mat3 with_entry(mat3 m, uint row, uint col, float x) {
+    return mat3(col == 0u ? with_component(m[0], row, x) : m[0], col == 1u ? with_component(m[1], row, x) : m[1],
+                col == 2u ? with_component(m[2], row, x) : m[2]);
+}
 
 float dot3(vec3 a, vec3 b) {
     precise float r = a.x * b.x + a.y * b.y + a.z * b.z;
@@ -118,30 +145,40 @@ void bspline_eval(GpuFunction f, float tau, out float value, out float slope) {
     precise float lower[4] = float[4](0.0, 0.0, 0.0, 0.0);
     precise float left[4] = float[4](0.0, 0.0, 0.0, 0.0);
     precise float right[4] = float[4](0.0, 0.0, 0.0, 0.0);
-    for (int j = 1; j <= p; ++j) {
-        if (j == p) {
-            lower = basis;
+    // Constant loop bounds (order <= 4), guarded by the order: the same operations as the twin's
+    // loops up to p, unrolled so that the small arrays live in registers.
+    for (int j = 1; j <= 3; ++j) {
+        if (j <= p) {
+            if (j == p) {
+                lower = basis;
+            }
+            left[j] = u - bspline_knot(mu + 1 - j, order, count);
+            right[j] = bspline_knot(mu + j, order, count) - u;
+            precise float saved = 0.0;
+            for (int r = 0; r < 3; ++r) {
+                if (r < j) {
+                    precise float temp = basis[r] / (right[r + 1] + left[j - r]);
+                    basis[r] = saved + right[r + 1] * temp;
+                    saved = left[j - r] * temp;
+                }
+            }
+            basis[j] = saved;
         }
-        left[j] = u - bspline_knot(mu + 1 - j, order, count);
-        right[j] = bspline_knot(mu + j, order, count) - u;
-        precise float saved = 0.0;
-        for (int r = 0; r < j; ++r) {
-            precise float temp = basis[r] / (right[r + 1] + left[j - r]);
-            basis[r] = saved + right[r + 1] * temp;
-            saved = left[j - r] * temp;
-        }
-        basis[j] = saved;
     }
     uint first = f.offset + uint(mu - p);
     precise float v = 0.0;
-    for (int r = 0; r <= p; ++r) {
-        v += basis[r] * data[first + uint(r)];
+    for (int r = 0; r <= 3; ++r) {
+        if (r <= p) {
+            v += basis[r] * data[first + uint(r)];
+        }
     }
     precise float s = 0.0;
-    for (int r = 0; r < p; ++r) {
-        precise float dy = data[first + uint(r) + 1u] - data[first + uint(r)];
-        precise float dt = bspline_knot(mu + r + 1, order, count) - bspline_knot(mu + r + 1 - p, order, count);
-        s += lower[r] * float(p) * dy / dt;
+    for (int r = 0; r < 3; ++r) {
+        if (r < p) {
+            precise float dy = data[first + uint(r) + 1u] - data[first + uint(r)];
+            precise float dt = bspline_knot(mu + r + 1, order, count) - bspline_knot(mu + r + 1 - p, order, count);
+            s += lower[r] * float(p) * dy / dt;
+        }
     }
     value = v;
     slope = s * spans;
@@ -183,31 +220,26 @@ void function_eval(GpuFunction f, float x, out float value, out float slope) {
     }
     precise float width = f.domain.y - f.domain.x;
     precise float tau = (x - f.domain.x) / width;
+    bool bounded = f.extension == EXTENSION_CLAMP || f.extension == EXTENSION_TANGENT;
+    float t = bounded ? clamp(tau, 0.0, 1.0) : tau;
     precise float v;
     precise float d;
-    if (f.extension == EXTENSION_CLAMP && tau < 0.0) {
-        shape_eval(f, 0.0, v, d);
+    shape_eval(f, t, v, d);
+    if (f.extension == EXTENSION_CLAMP && (tau < 0.0 || tau > 1.0)) {
         d = 0.0;
-    } else if (f.extension == EXTENSION_CLAMP && tau > 1.0) {
-        shape_eval(f, 1.0, v, d);
-        d = 0.0;
-    } else if (f.extension == EXTENSION_TANGENT && tau < 0.0) {
-        precise float v0;
-        shape_eval(f, 0.0, v0, d);
-        v = v0 + d * tau;
-    } else if (f.extension == EXTENSION_TANGENT && tau > 1.0) {
-        precise float v1;
-        shape_eval(f, 1.0, v1, d);
-        v = v1 + d * (tau - 1.0);
-    } else {
-        shape_eval(f, tau, v, d);
+    }
+    if (f.extension == EXTENSION_TANGENT && tau < 0.0) {
+        v += d * tau;
+    }
+    if (f.extension == EXTENSION_TANGENT && tau > 1.0) {
+        v += d * (tau - 1.0);
     }
     value = v;
     slope = d / width;
 }
 
-float sinc(float x) {
-    precise float r = abs(x) < 1e-2 ? 1.0 - x * x / 6.0 : sin(x) / x;
+float sinc(float x, float sin_x) {
+    precise float r = abs(x) < 1e-2 ? 1.0 - x * x / 6.0 : sin_x / x;
     return r;
 }
 
@@ -217,27 +249,19 @@ struct StepResult {
     vec3 ds;
 };
 
-StepResult rotate_step(vec3 p, uint c, float theta, float dtheta) {
+StepResult rotate_step(vec3 p, uint c, float sn, float cs, float dtheta) {
     uint a = (c + 1u) % 3u;
     uint b = (c + 2u) % 3u;
-    float sn = sin(theta);
-    float cs = cos(theta);
+    float pa = component(p, a);
+    float pb = component(p, b);
+    precise float qa = pa * cs - pb * sn;
+    precise float qb = pa * sn + pb * cs;
+    precise float da = (-pa * sn - pb * cs) * dtheta;
+    precise float db = (pa * cs - pb * sn) * dtheta;
     StepResult res;
-    res.q = p;
-    res.a = mat3(1.0);
-    res.ds = vec3(0.0);
-    precise float qa = p[a] * cs - p[b] * sn;
-    precise float qb = p[a] * sn + p[b] * cs;
-    precise float da = (-p[a] * sn - p[b] * cs) * dtheta;
-    precise float db = (p[a] * cs - p[b] * sn) * dtheta;
-    res.q[a] = qa;
-    res.q[b] = qb;
-    res.a[a][a] = cs;
-    res.a[b][a] = -sn;
-    res.a[a][b] = sn;
-    res.a[b][b] = cs;
-    res.ds[a] = da;
-    res.ds[b] = db;
+    res.q = with_component(with_component(p, a, qa), b, qb);
+    res.a = with_entry(with_entry(with_entry(with_entry(mat3(1.0), a, a, cs), a, b, -sn), b, a, sn), b, b, cs);
+    res.ds = with_component(with_component(vec3(0.0), a, da), b, db);
     return res;
 }
 
@@ -247,97 +271,85 @@ StepResult selection_step(uint ri, vec3 p, float s) {
     uint app = records[ri].application;
     uint a = (sel + 1u) % 3u;
     uint b = (sel + 2u) % 3u;
-    StepResult res;
-    res.q = p;
-    res.a = mat3(1.0);
-    res.ds = vec3(0.0);
     float f;
     float df;
     float g;
     float dg;
+    function_eval(records[ri].f, s, f, df);
+    function_eval(records[ri].g, s, g, dg);
+    vec4 prm = records[ri].v[0];
+    float ymin = prm.x;
+    float ymax = prm.y;
+    float y0 = prm.z;
+    float k = prm.w;
+    float y_hat = min(max(s, ymin), ymax);
+    precise float d = y_hat - y0;
+    precise float theta = kind == KIND_BEND ? k * d : f;
+    float sn = sin(theta);
+    float cs = cos(theta);
+    float pa = component(p, a);
+    float pb = component(p, b);
+    StepResult res;
+    res.q = p;
+    res.a = mat3(1.0);
+    res.ds = vec3(0.0);
     if (kind == KIND_TAPER) {
-        function_eval(records[ri].f, s, f, df);
-        function_eval(records[ri].g, s, g, dg);
-        precise float qa = f * p[a];
-        precise float qb = g * p[b];
-        precise float da = df * p[a];
-        precise float db = dg * p[b];
-        res.q[a] = qa;
-        res.q[b] = qb;
-        res.a[a][a] = f;
-        res.a[b][b] = g;
-        res.ds[a] = da;
-        res.ds[b] = db;
+        precise float qa = f * pa;
+        precise float qb = g * pb;
+        precise float da = df * pa;
+        precise float db = dg * pb;
+        res.q = with_component(with_component(p, a, qa), b, qb);
+        res.a = with_entry(with_entry(mat3(1.0), a, a, f), b, b, g);
+        res.ds = with_component(with_component(vec3(0.0), a, da), b, db);
     } else if (kind == KIND_TWIST || kind == KIND_ENLT_ROTATION) {
-        function_eval(records[ri].f, s, f, df);
-        res = rotate_step(p, app, f, df);
+        res = rotate_step(p, app, sn, cs, df);
     } else if (kind == KIND_BEND) {
         uint y = sel;
         uint z = app;
-        vec4 prm = records[ri].v[0];
-        float ymin = prm.x;
-        float ymax = prm.y;
-        float y0 = prm.z;
-        float k = prm.w;
-        float y_hat = min(max(s, ymin), ymax);
-        precise float d = y_hat - y0;
-        precise float theta = k * d;
-        float sn = sin(theta);
-        float cs = cos(theta);
-        precise float s_k = d * sinc(theta);
-        precise float c_k = d * sin(0.5 * theta) * sinc(0.5 * theta);
-        precise float dy = p[y] - y_hat;
-        precise float qy = y0 + cs * dy - sn * p[z] + s_k;
-        precise float qz = sn * dy + cs * p[z] + c_k;
-        res.q[y] = qy;
-        res.q[z] = qz;
-        res.a[y][y] = cs;
-        res.a[y][z] = sn;
-        res.a[z][y] = -sn;
-        res.a[z][z] = cs;
+        precise float s_k = d * sinc(theta, sn);
+        precise float half_theta = 0.5 * theta;
+        float sin_half = sin(half_theta);
+        precise float c_k = d * sin_half * sinc(half_theta, sin_half);
+        float py = component(p, y);
+        float pz = component(p, z);
+        precise float dy = py - y_hat;
+        precise float qy = y0 + cs * dy - sn * pz + s_k;
+        precise float qz = sn * dy + cs * pz + c_k;
+        res.q = with_component(with_component(p, y, qy), z, qz);
+        res.a = with_entry(with_entry(with_entry(with_entry(mat3(1.0), y, y, cs), z, y, sn), y, z, -sn), z, z, cs);
         if (ymin <= s && s <= ymax) {
-            precise float dsy = -k * (sn * dy + cs * p[z]);
-            precise float dsz = k * (cs * dy - sn * p[z]);
-            res.ds[y] = dsy;
-            res.ds[z] = dsz;
+            precise float dsy = -k * (sn * dy + cs * pz);
+            precise float dsz = k * (cs * dy - sn * pz);
+            res.ds = with_component(with_component(vec3(0.0), y, dsy), z, dsz);
         }
     } else if (kind == KIND_TRANSLATION) {
-        function_eval(records[ri].f, s, f, df);
-        function_eval(records[ri].g, s, g, dg);
-        precise float qa = p[a] + f;
-        precise float qb = p[b] + g;
-        res.q[a] = qa;
-        res.q[b] = qb;
-        res.ds[a] = df;
-        res.ds[b] = dg;
+        precise float qa = pa + f;
+        precise float qb = pb + g;
+        res.q = with_component(with_component(p, a, qa), b, qb);
+        res.ds = with_component(with_component(vec3(0.0), a, df), b, dg);
     } else if (kind == KIND_PINCH) {
-        vec4 prm = records[ri].v[0];
-        if (prm.x <= s && s <= prm.y) {
-            function_eval(records[ri].f, s, f, df);
-            precise float qa = f * p[a];
-            precise float qb = f * p[b];
-            precise float da = df * p[a];
-            precise float db = df * p[b];
-            res.q[a] = qa;
-            res.q[b] = qb;
-            res.a[a][a] = f;
-            res.a[b][b] = f;
-            res.ds[a] = da;
-            res.ds[b] = db;
+        // v[0] = (zmin, zmax): the bend's (ymin, ymax) slots.
+        if (ymin <= s && s <= ymax) {
+            precise float qa = f * pa;
+            precise float qb = f * pb;
+            precise float da = df * pa;
+            precise float db = df * pb;
+            res.q = with_component(with_component(p, a, qa), b, qb);
+            res.a = with_entry(with_entry(mat3(1.0), a, a, f), b, b, f);
+            res.ds = with_component(with_component(vec3(0.0), a, da), b, db);
         }
     } else if (kind == KIND_ENLT_TRANSLATION) {
-        function_eval(records[ri].f, s, f, df);
-        precise float q = p[app] + f;
-        res.q[app] = q;
-        res.ds[app] = df;
+        precise float q = component(p, app) + f;
+        res.q = with_component(p, app, q);
+        res.ds = with_component(vec3(0.0), app, df);
     } else {
         // KIND_ENLT_SCALING
-        function_eval(records[ri].f, s, f, df);
-        precise float q = f * p[app];
-        precise float d = df * p[app];
-        res.q[app] = q;
-        res.a[app][app] = f;
-        res.ds[app] = d;
+        float pp = component(p, app);
+        precise float q = f * pp;
+        precise float dq = df * pp;
+        res.q = with_component(p, app, q);
+        res.a = with_entry(mat3(1.0), app, app, f);
+        res.ds = with_component(vec3(0.0), app, dq);
     }
     return res;
 }
@@ -634,20 +646,38 @@ StepResult cylindrical_step(uint ri, vec3 p) {
     return res;
 }
 
+StepResult identity_step(vec3 p) {
+    StepResult res;
+    res.q = p;
+    res.a = mat3(1.0);
+    res.ds = vec3(0.0);
+    return res;
+}
+
 StepResult deform_step(uint ri, vec3 p, vec3 r, out bool has_selection) {
     uint kind = records[ri].kind;
     has_selection = false;
+#if (DEFORM_KINDS & DEFORM_GROUP_DRAG) != 0
     if (kind == KIND_DRAG_UNIFORM || kind == KIND_DRAG_CONVERGENT) {
         return drag_step(ri, p);
     }
+#endif
+#if (DEFORM_KINDS & DEFORM_GROUP_FFD) != 0
     if (kind == KIND_FFD) {
         return ffd_step(ri, p);
     }
+#endif
+#if (DEFORM_KINDS & DEFORM_GROUP_CYLINDRICAL) != 0
     if (kind == KIND_CYLINDRICAL_FFD) {
         return cylindrical_step(ri, p);
     }
+#endif
+#if (DEFORM_KINDS & DEFORM_GROUP_SELECTION) != 0
     has_selection = true;
-    return selection_step(ri, p, r[records[ri].selection]);
+    return selection_step(ri, p, component(r, records[ri].selection));
+#else
+    return identity_step(p);
+#endif
 }
 
 vec3 deformed_normal(mat3 j, vec3 n) {
@@ -674,7 +704,7 @@ void deform_vertex(uint first, uint count, vec3 p0, vec3 n0, out vec3 p_out, out
         mat3 jn = mat_mul3(res.a, jp);
         if (has_selection) {
             uint sel = records[ri].selection;
-            jn = add_outer(jn, res.ds, vec3(jr[0][sel], jr[1][sel], jr[2][sel]));
+            jn = add_outer(jn, res.ds, vec3(component(jr[0], sel), component(jr[1], sel), component(jr[2], sel)));
         }
         p = res.q;
         jp = jn;
@@ -686,5 +716,47 @@ void deform_vertex(uint first, uint count, vec3 p0, vec3 n0, out vec3 p_out, out
     p_out = p;
     n_out = deformed_normal(jp, n0);
 }
+
+#ifdef DEFORM_APPLY
+// The deformation kernel (DESIGN §5). CPU twin: imsynth_kernel::deform::gpu::deform_vertices.
+layout(local_size_x = 64) in;
+
+// Packed xyz floats, three per vertex (no vec3 padding).
+layout(std430, binding = 2) buffer Positions { float positions[]; };
+layout(std430, binding = 3) buffer Normals { float normals[]; };
+
+layout(push_constant) uniform Push {
+    uint first_vertex;
+    uint vertex_count;
+    uint first_record;
+    uint record_count;
+    // Invocations per row of the dispatch (gl_NumWorkGroups.x * 64): large meshes use a 2D grid.
+    uint row_width;
+    uint has_normals;
+    uint pad0;
+    uint pad1;
+} pc;
+
+void main() {
+    uint i = gl_GlobalInvocationID.x + gl_GlobalInvocationID.y * pc.row_width;
+    if (i >= pc.vertex_count) {
+        return;
+    }
+    uint v = 3u * (pc.first_vertex + i);
+    vec3 p = vec3(positions[v], positions[v + 1u], positions[v + 2u]);
+    vec3 n = pc.has_normals != 0u ? vec3(normals[v], normals[v + 1u], normals[v + 2u]) : vec3(0.0);
+    vec3 q;
+    vec3 m;
+    deform_vertex(pc.first_record, pc.record_count, p, n, q, m);
+    positions[v] = q.x;
+    positions[v + 1u] = q.y;
+    positions[v + 2u] = q.z;
+    if (pc.has_normals != 0u) {
+        normals[v] = m.x;
+        normals[v + 1u] = m.y;
+        normals[v + 2u] = m.z;
+    }
+}
+#endif
 
 #endif

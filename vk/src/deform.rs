@@ -8,7 +8,7 @@
 
 use std::ops::Range;
 
-use imsynth_kernel::deform::gpu::{GpuRecord, GpuStack, WORKGROUP};
+use imsynth_kernel::deform::gpu::{group, kind_group, GpuRecord, GpuStack, WORKGROUP};
 use imsynth_kernel::deform::stack::check_mesh;
 use imsynth_kernel::deform::{DeformError, Stack};
 use imsynth_kernel::mesh::Mesh;
@@ -52,7 +52,8 @@ pub struct DeformInputs<'c> {
     data: Buffer<'c>,
     /// Bound as the normal buffer when only positions are deformed.
     placeholder: Buffer<'c>,
-    record_count: u32,
+    /// The kind group of each record (to pick the shader variant).
+    groups: Vec<u32>,
 }
 
 /// The vertices a dispatch deforms: a range of packed `xyz` position (and normal) buffers.
@@ -85,15 +86,22 @@ impl<'c> DeformInputs<'c> {
             records: Buffer::from_slice(ctx, "deform.records", records)?,
             data: Buffer::from_slice(ctx, "deform.data", data)?,
             placeholder: Buffer::new(ctx, "deform.no_normals", 4, MemoryLocation::GpuOnly)?,
-            record_count: u32::try_from(stack.records.len()).unwrap_or(u32::MAX),
+            groups: stack.records.iter().map(|r| kind_group(r.kind)).collect(),
         })
     }
 }
 
-/// The compiled deformation pipeline.
+/// The compiled deformation pipelines: the kernel with every record kind, and one variant per
+/// kind group (`imsynth_kernel::deform::gpu::group`), used when a stack's records all fall in
+/// that group.
 pub struct DeformStage<'c> {
     ctx: &'c Context,
-    pipeline: ComputePipeline<'c>,
+    /// `(group, pipeline)` for each kind group.
+    variants: Vec<(u32, ComputePipeline<'c>)>,
+    /// The kernel with every kind.
+    all: ComputePipeline<'c>,
+    /// Most workgroups in one row of a dispatch (a 2D grid beyond).
+    row_limit: u32,
 }
 
 /// A `u32` count, or the limit error.
@@ -113,10 +121,51 @@ impl<'c> DeformStage<'c> {
     /// A failed Vulkan call.
     pub fn new(ctx: &'c Context) -> crate::Result<Self> {
         let push = u32::try_from(std::mem::size_of::<DeformPush>()).unwrap_or(u32::MAX);
+        let variant = |g: u32, name: &str, spirv: &[u8]| {
+            ComputePipeline::new(ctx, name, spirv, 4, push).map(|p| (g, p))
+        };
+        let variants = vec![
+            variant(
+                group::SELECTION,
+                "deform.apply_selection",
+                spirv!("deform_apply_selection"),
+            )?,
+            variant(
+                group::DRAG,
+                "deform.apply_drag",
+                spirv!("deform_apply_drag"),
+            )?,
+            variant(group::FFD, "deform.apply_ffd", spirv!("deform_apply_ffd"))?,
+            variant(
+                group::CYLINDRICAL,
+                "deform.apply_cylindrical",
+                spirv!("deform_apply_cylindrical"),
+            )?,
+        ];
+        let row_limit = ctx.info().max_compute_work_group_count[0].max(1);
         Ok(Self {
             ctx,
-            pipeline: ComputePipeline::new(ctx, "deform.apply", spirv!("deform_apply"), 4, push)?,
+            variants,
+            all: variant(group::ALL, "deform.apply", spirv!("deform_apply"))?.1,
+            row_limit,
         })
+    }
+
+    /// This stage with at most `workgroups` workgroups per dispatch row (at least 1, at most
+    /// `maxComputeWorkGroupCount[0]`, the default); larger vertex ranges use a 2D grid.
+    #[must_use]
+    pub fn with_row_limit(mut self, workgroups: u32) -> Self {
+        self.row_limit =
+            workgroups.clamp(1, self.ctx.info().max_compute_work_group_count[0].max(1));
+        self
+    }
+
+    /// The pipeline for records whose groups are `groups`: the smallest variant holding them.
+    fn pipeline(&self, groups: u32) -> &ComputePipeline<'c> {
+        self.variants
+            .iter()
+            .find(|(g, _)| groups & !g == 0)
+            .map_or(&self.all, |(_, p)| p)
     }
 
     /// Records the stage: the vertices of `target` deformed in place by records `records` of
@@ -143,12 +192,16 @@ impl<'c> DeformStage<'c> {
             name: "deform.apply".into(),
             reason,
         };
-        if records.start > records.end || records.end > inputs.record_count {
+        let Some(record_groups) = inputs
+            .groups
+            .get(records.start as usize..records.end as usize)
+        else {
             return Err(misuse(format!(
                 "records {records:?} of {}",
-                inputs.record_count
+                inputs.groups.len()
             )));
-        }
+        };
+        let pipeline = self.pipeline(record_groups.iter().fold(0, |g, r| g | r));
         let vertex_count = vertices.end.saturating_sub(vertices.start);
         let needed = 12 * u64::from(vertices.end);
         if vertices.start > vertices.end
@@ -160,7 +213,7 @@ impl<'c> DeformStage<'c> {
             )));
         }
         let groups = vertex_count.div_ceil(WORKGROUP);
-        let max_x = self.ctx.info().max_compute_work_group_count[0].max(1);
+        let max_x = self.row_limit;
         let grid = if groups <= max_x {
             [groups, 1, 1]
         } else {
@@ -177,11 +230,11 @@ impl<'c> DeformStage<'c> {
         };
         let normal_buffer = normals.unwrap_or(&inputs.placeholder);
         batch.dispatch(
-            &self.pipeline,
+            pipeline,
             &[&inputs.records, &inputs.data, positions, normal_buffer],
             bytemuck::bytes_of(&push),
             grid,
-            "deform.apply",
+            pipeline.name(),
         )
     }
 

@@ -13,6 +13,12 @@
 //! `f32` operations in the same order (the shader marks them `precise`, so no fused
 //! multiply-add). Transcendental functions (`sin`, `cos`, `atan`, `pow`) are the driver's on
 //! the GPU and Rust's here, so results agree to about `1e-6` relative, not bit for bit.
+//!
+//! Where the shader departs in form, not in arithmetic: it reads and writes vector components
+//! by selects instead of dynamic indexing, and runs the B-spline basis loops with constant
+//! bounds guarded by the order (both keep small arrays in registers on llvmpipe, which executes
+//! every branch under a mask); each record kind group also has its own shader variant
+//! ([`group`]). The operations performed on the numbers are those of the loops here.
 
 use std::ops::Range;
 
@@ -85,6 +91,39 @@ pub mod extension {
     pub const ANALYTIC: u32 = 2;
     /// [`super::Extension::Tangent`].
     pub const TANGENT: u32 = 3;
+}
+
+/// Kind groups, each compiled into its own shader variant (`DEFORM_KINDS` in `deform.glsl`):
+/// a stack whose records all fall in one group runs the variant holding only that group's
+/// code (a GPU that executes every branch under a mask then pays for that group only).
+pub mod group {
+    /// Taper, twist, bend, translation, pinch and the ENLTs (`apply_selection.comp`).
+    pub const SELECTION: u32 = 1;
+    /// Point drags (`apply_drag.comp`).
+    pub const DRAG: u32 = 2;
+    /// FFD (`apply_ffd.comp`).
+    pub const FFD: u32 = 4;
+    /// Cylindrical FFD (`apply_cylindrical.comp`).
+    pub const CYLINDRICAL: u32 = 8;
+    /// Every kind (`apply.comp`).
+    pub const ALL: u32 = 15;
+}
+
+/// The group of a record kind.
+#[must_use]
+pub fn kind_group(k: u32) -> u32 {
+    match k {
+        kind::DRAG_UNIFORM | kind::DRAG_CONVERGENT => group::DRAG,
+        kind::FFD => group::FFD,
+        kind::CYLINDRICAL_FFD => group::CYLINDRICAL,
+        _ => group::SELECTION,
+    }
+}
+
+/// The union of the groups of `records` (0 for none).
+#[must_use]
+pub fn groups(records: &[GpuRecord]) -> u32 {
+    records.iter().fold(0, |g, r| g | kind_group(r.kind))
 }
 
 /// `GpuRecord::flags` bit: copy the final list into the initial list after the step.
@@ -550,35 +589,36 @@ fn shape_eval(f: &GpuFunction, data: &[f32], tau: f32) -> (f32, f32) {
     }
 }
 
-/// Value and derivative of a control function at `x` (GLSL `function_eval`).
+/// Value and derivative of a control function at `x` (GLSL `function_eval`): one shape
+/// evaluation, at `tau` clamped to `[0, 1]` for the clamped and tangent extensions, then the
+/// extension applied (`f(end) + f'(end) (tau - end)` for the tangent).
 pub fn function_eval(f: &GpuFunction, data: &[f32], x: f32) -> (f32, f32) {
     if f.extension == extension::NONE {
         return shape_eval(f, data, x);
     }
     let width = f.domain[1] - f.domain[0];
     let tau = (x - f.domain[0]) / width;
-    let (value, slope) = if f.extension == extension::CLAMP && tau < 0.0 {
-        (shape_eval(f, data, 0.0).0, 0.0)
-    } else if f.extension == extension::CLAMP && tau > 1.0 {
-        (shape_eval(f, data, 1.0).0, 0.0)
-    } else if f.extension == extension::TANGENT && tau < 0.0 {
-        let (v0, d0) = shape_eval(f, data, 0.0);
-        (v0 + d0 * tau, d0)
-    } else if f.extension == extension::TANGENT && tau > 1.0 {
-        let (v1, d1) = shape_eval(f, data, 1.0);
-        (v1 + d1 * (tau - 1.0), d1)
-    } else {
-        shape_eval(f, data, tau)
-    };
+    let bounded = f.extension == extension::CLAMP || f.extension == extension::TANGENT;
+    let t = if bounded { tau.clamp(0.0, 1.0) } else { tau };
+    let (mut value, mut slope) = shape_eval(f, data, t);
+    if f.extension == extension::CLAMP && !(0.0..=1.0).contains(&tau) {
+        slope = 0.0;
+    }
+    if f.extension == extension::TANGENT && tau < 0.0 {
+        value += slope * tau;
+    }
+    if f.extension == extension::TANGENT && tau > 1.0 {
+        value += slope * (tau - 1.0);
+    }
     (value, slope / width)
 }
 
-/// `sin(x) / x`, by its series for `|x| < 1e-2` (GLSL `sinc`).
-fn sinc(x: f32) -> f32 {
+/// `sin(x) / x` from `sin_x = sin(x)`, by its series for `|x| < 1e-2` (GLSL `sinc`).
+fn sinc(x: f32, sin_x: f32) -> f32 {
     if x.abs() < 1e-2 {
         1.0 - x * x / 6.0
     } else {
-        x.sin() / x
+        sin_x / x
     }
 }
 
@@ -589,10 +629,10 @@ struct StepResult {
     ds: V3,
 }
 
-/// The rotation of `p` about axis `c` (GLSL `rotate_step`).
-fn rotate_step(p: V3, c: usize, theta: f32, dtheta: f32) -> StepResult {
+/// The rotation of `p` about axis `c` by the angle whose sine and cosine are given, `dtheta`
+/// its derivative by `s` (GLSL `rotate_step`).
+fn rotate_step(p: V3, c: usize, sin: f32, cos: f32, dtheta: f32) -> StepResult {
     let (a, b) = ((c + 1) % 3, (c + 2) % 3);
-    let (sin, cos) = (theta.sin(), theta.cos());
     let mut res = StepResult {
         q: p,
         a: IDENTITY,
@@ -609,11 +649,20 @@ fn rotate_step(p: V3, c: usize, theta: f32, dtheta: f32) -> StepResult {
     res
 }
 
-/// A selection-axis step (GLSL `selection_step`).
+/// A selection-axis step (GLSL `selection_step`). The control functions, the bend's clamped
+/// coordinate and one sine and cosine are computed for every kind (the GPU may execute every
+/// branch under a mask, so shared work is done once).
 fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
     let sel = rec.selection as usize;
     let app = rec.application as usize;
     let (a, b) = ((sel + 1) % 3, (sel + 2) % 3);
+    let (f, df) = function_eval(&rec.f, data, s);
+    let (g, dg) = function_eval(&rec.g, data, s);
+    let [ymin, ymax, y0, k] = rec.v[0];
+    let y_hat = s.max(ymin).min(ymax);
+    let d = y_hat - y0;
+    let theta = if rec.kind == kind::BEND { k * d } else { f };
+    let (sin, cos) = (theta.sin(), theta.cos());
     let mut res = StepResult {
         q: p,
         a: IDENTITY,
@@ -621,8 +670,6 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
     };
     match rec.kind {
         kind::TAPER => {
-            let (f, df) = function_eval(&rec.f, data, s);
-            let (g, dg) = function_eval(&rec.g, data, s);
             res.q[a] = f * p[a];
             res.q[b] = g * p[b];
             res.a[a][a] = f;
@@ -630,19 +677,13 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
             res.ds[a] = df * p[a];
             res.ds[b] = dg * p[b];
         }
-        kind::TWIST | kind::ENLT_ROTATION => {
-            let (theta, dtheta) = function_eval(&rec.f, data, s);
-            res = rotate_step(p, app, theta, dtheta);
-        }
+        kind::TWIST | kind::ENLT_ROTATION => res = rotate_step(p, app, sin, cos, df),
         kind::BEND => {
             let (y, z) = (sel, app);
-            let [ymin, ymax, y0, k] = rec.v[0];
-            let y_hat = s.max(ymin).min(ymax);
-            let d = y_hat - y0;
-            let theta = k * d;
-            let (sin, cos) = (theta.sin(), theta.cos());
-            let s_k = d * sinc(theta);
-            let c_k = d * (0.5 * theta).sin() * sinc(0.5 * theta);
+            let s_k = d * sinc(theta, sin);
+            let half = 0.5 * theta;
+            let sin_half = half.sin();
+            let c_k = d * sin_half * sinc(half, sin_half);
             let dy = p[y] - y_hat;
             res.q[y] = y0 + cos * dy - sin * p[z] + s_k;
             res.q[z] = sin * dy + cos * p[z] + c_k;
@@ -656,16 +697,14 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
             }
         }
         kind::TRANSLATION => {
-            let (f, df) = function_eval(&rec.f, data, s);
-            let (g, dg) = function_eval(&rec.g, data, s);
             res.q[a] = p[a] + f;
             res.q[b] = p[b] + g;
             res.ds[a] = df;
             res.ds[b] = dg;
         }
         kind::PINCH => {
-            if rec.v[0][0] <= s && s <= rec.v[0][1] {
-                let (f, df) = function_eval(&rec.f, data, s);
+            // v[0] = (zmin, zmax): the same slots as the bend's (ymin, ymax).
+            if ymin <= s && s <= ymax {
                 res.q[a] = f * p[a];
                 res.q[b] = f * p[b];
                 res.a[a][a] = f;
@@ -675,13 +714,11 @@ fn selection_step(rec: &GpuRecord, data: &[f32], p: V3, s: f32) -> StepResult {
             }
         }
         kind::ENLT_TRANSLATION => {
-            let (f, df) = function_eval(&rec.f, data, s);
             res.q[app] = p[app] + f;
             res.ds[app] = df;
         }
         _ => {
             // ENLT_SCALING
-            let (f, df) = function_eval(&rec.f, data, s);
             res.q[app] = f * p[app];
             res.a[app][app] = f;
             res.ds[app] = df * p[app];
