@@ -47,6 +47,31 @@ pub enum Command {
     Reference(ReferenceArgs),
     /// Write any primitive, surface or terrain of the scene format as an OBJ file.
     Mesh(MeshArgs),
+    /// Deform an OBJ mesh with a deformation spec (TOML) and write the result as OBJ.
+    Deform(DeformArgs),
+}
+
+/// `imsynth deform`.
+#[derive(Debug, Args)]
+pub struct DeformArgs {
+    /// Input OBJ file.
+    pub input: PathBuf,
+    /// Deformation spec: `deform = [...]`, optional `[[functions]]` and `[animation]`, as in
+    /// a scene file.
+    #[arg(long)]
+    pub spec: PathBuf,
+    /// Output OBJ file (written whole or not at all; its folder is created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The frame of the spec's `[animation]` clock.
+    #[arg(long, default_value_t = 0)]
+    pub frame: u32,
+    /// Where the deformation runs: the GPU kernel or the CPU reference (f64).
+    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
+    pub backend: Backend,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
 }
 
 /// `imsynth mesh`.
@@ -185,6 +210,10 @@ pub struct RenderArgs {
     /// Shading mode for every object, replacing the scene's.
     #[arg(long, value_enum)]
     pub shading: Option<ShadingArg>,
+    /// Render these frames of the scene's `[animation]` clock (`N`, `A..B` with B excluded, or
+    /// `A..=B`), one EXR each named `<out>_NNNN.exr`; without it, frame 0 to `--out`.
+    #[arg(long, value_name = "RANGE")]
+    pub frames: Option<String>,
     /// Ray-tracer options.
     #[command(flatten)]
     pub trace: TraceArgs,
@@ -353,6 +382,7 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
             println!("wrote {} ({triangles} triangles)", args.out.display());
             Ok(ExitStatus::Ok)
         }
+        Command::Deform(args) => crate::cli_deform::deform(args).map(|()| ExitStatus::Ok),
     }
 }
 

@@ -11,6 +11,7 @@ use imsynth_kernel::scene::Scene;
 use imsynth_vk::profile::{profile_deform, profile_raytrace, profile_zbuffer};
 use imsynth_vk::Context;
 
+use crate::animate::{frame_scene, Deformer};
 use crate::bench_scenes::{bench_deformation, bench_scene, NAMES};
 use crate::cli::{Kernel, ProfileArgs};
 use crate::cli_render::{check_validation, gpu_context, Progress};
@@ -41,7 +42,10 @@ fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<(String, Scene
     for w in &loaded.warnings {
         progress.note(&format!("warning: {w}"));
     }
-    Ok(vec![(given.to_string(), loaded.scene)])
+    // An animated scene is profiled at frame 0, deformed by the CPU reference (the deformation
+    // kernel has its own `profile deform`).
+    let scene = frame_scene(&loaded.scene, &loaded.animation, 0, &Deformer::Cpu)?;
+    Ok(vec![(given.to_string(), scene)])
 }
 
 /// Runs `kernel` on one scene.

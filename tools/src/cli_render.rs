@@ -3,6 +3,7 @@
 //! with a progress spinner on stderr (hidden when stderr is not a terminal). Also the pieces
 //! `profile` and `reference` share: the spinner, the Vulkan context and [`Renderers`].
 
+use std::borrow::Cow;
 use std::cell::OnceCell;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
@@ -10,11 +11,13 @@ use std::time::{Duration, Instant};
 use imsynth_kernel::image::Framebuffer;
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::trace::TraceOptions;
+use imsynth_vk::deform::DeformStage;
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
 use imsynth_vk::{Context, ContextOptions, VkError};
 use indicatif::{ProgressBar, ProgressStyle};
 
+use crate::animate::{frame_scene, parse_frames, Animation, Deformer};
 use crate::cli::{Backend, RenderArgs, Renderer};
 use crate::error::{Error, FileError};
 use crate::exr_io::{write_exr, ExrMetadata};
@@ -112,6 +115,7 @@ pub struct Renderers<'c> {
     ctx: Option<&'c Context>,
     zbuffer: OnceCell<ZBuffer<'c>>,
     raytracer: OnceCell<RayTracer<'c>>,
+    deform: OnceCell<DeformStage<'c>>,
 }
 
 /// `cell`'s value, built by `make` on first use.
@@ -134,7 +138,34 @@ impl<'c> Renderers<'c> {
             ctx,
             zbuffer: OnceCell::new(),
             raytracer: OnceCell::new(),
+            deform: OnceCell::new(),
         }
+    }
+
+    /// `scene` at `frame` of `animation`, its objects deformed on `backend`: the GPU
+    /// deformation kernel, or the CPU reference (see [`crate::animate::frame_scene`]).
+    ///
+    /// # Errors
+    /// A frame past the clock (2), a deformation that fails (65), a Vulkan failure.
+    pub fn frame_scene<'s>(
+        &self,
+        scene: &'s Scene,
+        animation: &Animation,
+        frame: u32,
+        backend: Backend,
+    ) -> Result<Cow<'s, Scene>, Error> {
+        if !animation.is_animated() {
+            animation.time(frame)?;
+            return Ok(Cow::Borrowed(scene));
+        }
+        let deformed = match (backend, self.ctx) {
+            (Backend::Gpu, Some(ctx)) => {
+                let stage = get_or_build(&self.deform, || DeformStage::new(ctx))?;
+                frame_scene(scene, animation, frame, &Deformer::Gpu(stage))?
+            }
+            _ => frame_scene(scene, animation, frame, &Deformer::Cpu)?,
+        };
+        Ok(Cow::Owned(deformed))
     }
 
     /// The device and driver names recorded for `backend` and `renderer`.
@@ -253,49 +284,90 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     let renderers = Renderers::new(ctx.as_ref());
     let (device, driver) = renderers.device(args.renderer, args.backend);
     progress.println(&format!("device: {device} (driver: {driver})"));
-    let s = &loaded.scene;
-    progress.stage(format!(
-        "rendering {}x{} with the {} on {device}",
-        s.width,
-        s.height,
-        args.renderer.name()
-    ));
-    let started = Instant::now();
-    let framebuffer = renderers.render(s, args.renderer, args.backend, &args.trace.options())?;
-    let elapsed = started.elapsed();
-    if let Some(ctx) = &ctx {
-        check_validation(ctx, &progress)?;
-    }
-    progress.stage(format!("writing {}", args.out.display()));
+    let frames = match &args.frames {
+        Some(text) => Some(parse_frames(text)?),
+        None => None,
+    };
+    let range = frames.clone().unwrap_or(0..1);
+    // Every frame is checked against the clock before the first is rendered.
+    loaded.animation.time(range.end - 1)?;
     let meta = ExrMetadata {
-        device,
+        device: device.clone(),
         driver,
         scene_hash: loaded.source_hash,
         version: env!("CARGO_PKG_VERSION").into(),
     };
-    let written = write_outputs(args, &framebuffer, &meta)?;
+    let count = range.len();
+    let mut lines = Vec::new();
+    for (n, frame) in range.enumerate() {
+        let what = if frames.is_some() {
+            format!(" frame {frame} ({}/{count})", n + 1)
+        } else {
+            String::new()
+        };
+        progress.stage(format!("deforming{what}"));
+        let started = Instant::now();
+        let scene = renderers.frame_scene(&loaded.scene, &loaded.animation, frame, args.backend)?;
+        progress.stage(format!(
+            "rendering{what} {}x{} with the {} on {device}",
+            scene.width,
+            scene.height,
+            args.renderer.name()
+        ));
+        let framebuffer =
+            renderers.render(&scene, args.renderer, args.backend, &args.trace.options())?;
+        let elapsed = started.elapsed();
+        if let Some(ctx) = &ctx {
+            check_validation(ctx, &progress)?;
+        }
+        let out = match frames {
+            Some(_) => frame_path(&args.out, frame),
+            None => args.out.clone(),
+        };
+        progress.stage(format!("writing {}", out.display()));
+        let written = write_outputs(&out, args.png, &framebuffer, &meta)?;
+        let (w, h) = (framebuffer.width, framebuffer.height);
+        let line = format!(
+            "rendered{what} {w}x{h} in {:.1} ms",
+            elapsed.as_secs_f64() * 1e3
+        );
+        progress.println(&line);
+        lines.extend(written.iter().map(|p| format!("wrote {}", p.display())));
+    }
     drop(progress);
-    let (w, h) = (framebuffer.width, framebuffer.height);
-    println!("rendered {w}x{h} in {:.1} ms", elapsed.as_secs_f64() * 1e3);
-    for path in written {
-        println!("wrote {}", path.display());
+    for line in lines {
+        println!("{line}");
     }
     Ok(())
 }
 
+/// The file of `frame` in a sequence: `out` with `_NNNN` (four digits at least) before the
+/// extension, e.g. `out/render_0007.exr`.
+#[must_use]
+pub fn frame_path(out: &Path, frame: u32) -> PathBuf {
+    let stem = out
+        .file_stem()
+        .map_or_else(Default::default, |s| s.to_string_lossy());
+    let ext = out
+        .extension()
+        .map_or_else(Default::default, |e| e.to_string_lossy());
+    out.with_file_name(format!("{stem}_{frame:04}.{ext}"))
+}
+
 /// Writes the EXR and, when asked, the PNG beside it (creating the folder); returns the paths.
 fn write_outputs(
-    args: &RenderArgs,
+    out: &Path,
+    png: bool,
     framebuffer: &Framebuffer,
     meta: &ExrMetadata,
 ) -> Result<Vec<PathBuf>, Error> {
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
     }
-    write_exr(&args.out, framebuffer, meta)?;
-    let mut written = vec![args.out.clone()];
-    if args.png {
-        let png: PathBuf = Path::new(&args.out).with_extension("png");
+    write_exr(out, framebuffer, meta)?;
+    let mut written = vec![out.to_path_buf()];
+    if png {
+        let png: PathBuf = out.with_extension("png");
         write_png(&png, framebuffer)?;
         written.push(png);
     }

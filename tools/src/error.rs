@@ -7,6 +7,9 @@ use std::fmt;
 use std::io;
 use std::path::{Path, PathBuf};
 
+use imsynth_kernel::deform::DeformError;
+
+use crate::obj::ObjError;
 use imsynth_kernel::scene::SceneError;
 use imsynth_vk::VkError;
 
@@ -146,6 +149,20 @@ pub enum Error {
     /// The Vulkan layer failed.
     #[error(transparent)]
     Vk(#[from] VkError),
+    /// An OBJ file that cannot be read (74) or used (65).
+    #[error(transparent)]
+    Obj(#[from] ObjError),
+    /// A deformation that does not resolve or apply at a frame (65).
+    #[error("cannot deform object '{object}' at frame {frame}: {source}")]
+    Deform {
+        /// The object's name.
+        object: String,
+        /// The frame.
+        frame: u32,
+        /// What went wrong.
+        #[source]
+        source: DeformError,
+    },
     /// A bug: a panic caught at the top level, or a broken invariant.
     #[error("internal error: {0}")]
     Internal(String),
@@ -158,12 +175,14 @@ impl Error {
         match self {
             Self::Usage(_) => ExitStatus::Usage,
             Self::File(_) => ExitStatus::Io,
-            Self::Scene(_) | Self::Render(_) => ExitStatus::DataError,
+            Self::Scene(_) | Self::Render(_) | Self::Deform { .. } => ExitStatus::DataError,
             Self::Image(e) => match e {
                 ImageIoError::File(_) => ExitStatus::Io,
                 ImageIoError::Invalid { .. } => ExitStatus::DataError,
                 ImageIoError::Encode { .. } => ExitStatus::Internal,
             },
+            Self::Obj(ObjError::Io(_)) => ExitStatus::Io,
+            Self::Obj(_) => ExitStatus::DataError,
             Self::Vk(e) => vk_exit_status(e),
             Self::Internal(_) => ExitStatus::Internal,
         }

@@ -5,9 +5,11 @@
 //! `Framebuffer`; [`exr_io`] and [`image_io`] write it, atomically ([`atomic`]). [`cli`] is the
 //! `imsynth` binary; [`error`] holds the error types and exit codes.
 
+pub mod animate;
 pub mod atomic;
 pub mod bench_scenes;
 pub mod cli;
+pub mod cli_deform;
 pub mod cli_devices;
 pub mod cli_diff;
 pub mod cli_mesh;

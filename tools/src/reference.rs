@@ -13,6 +13,7 @@
 //! backend = "gpu"             # optional: "gpu" (default) or "cpu"
 //! max_depth = 4               # optional, raytrace only (default 4)
 //! shadows = true              # optional, raytrace only (default true)
+//! frame = 12                  # optional: the frame of the scene's [animation] (default 0)
 //! tolerance = { R = 3e-5 }    # optional per-channel overrides, at most MAX_TOLERANCE
 //! description = "..."         # optional
 //! ```
@@ -79,6 +80,7 @@ struct IndexEntry {
     backend: Option<Backend>,
     max_depth: Option<u32>,
     shadows: Option<bool>,
+    frame: Option<u32>,
     #[serde(default)]
     tolerance: BTreeMap<String, f64>,
     description: Option<String>,
@@ -99,6 +101,8 @@ pub struct ReferenceScene {
     pub backend: Backend,
     /// Ray-tracer options.
     pub trace: TraceOptions,
+    /// The frame of the scene's animation rendered.
+    pub frame: u32,
     /// Tolerances.
     pub tolerances: Tolerances,
     /// What the scene shows (empty when not given).
@@ -188,6 +192,7 @@ fn resolve(dir: &Path, file: &Path, i: usize, e: IndexEntry) -> Result<Reference
             shadows: e.shadows.unwrap_or(d.shadows),
             ..d
         },
+        frame: e.frame.unwrap_or(0),
         tolerances,
         description: e.description.unwrap_or_default(),
     })
@@ -362,7 +367,9 @@ pub fn run(
         ));
         let loaded = load_scene(&scene.scene, &Overrides::default())?;
         let mut warnings = loaded.warnings.clone();
-        let current = renderers.render(&loaded.scene, scene.renderer, backend, &scene.trace)?;
+        let frame =
+            renderers.frame_scene(&loaded.scene, &loaded.animation, scene.frame, backend)?;
+        let current = renderers.render(&frame, scene.renderer, backend, &scene.trace)?;
         let (device, driver) = renderers.device(scene.renderer, backend);
         let meta = ExrMetadata {
             device,

@@ -8,9 +8,10 @@
 
 use std::ops::Range;
 
+use glam::Vec3;
 use imsynth_kernel::deform::gpu::{group, kind_group, GpuRecord, GpuStack, WORKGROUP};
 use imsynth_kernel::deform::stack::check_mesh;
-use imsynth_kernel::deform::{DeformError, Stack};
+use imsynth_kernel::deform::{DeformError, ResolvedStack, Stack};
 use imsynth_kernel::mesh::Mesh;
 
 use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, VkError};
@@ -296,21 +297,91 @@ pub fn deform_mesh_gpu(
     stack: &Stack,
     time: f64,
 ) -> Result<(Mesh, Vec<DispatchTime>), GpuDeformError> {
-    check_mesh(mesh)?;
-    let gpu = GpuStack::new(&stack.at(time)?)?;
-    let positions: Vec<f32> = mesh.positions.iter().flat_map(|p| p.to_array()).collect();
-    let normals: Vec<f32> = mesh.normals.iter().flat_map(|n| n.to_array()).collect();
-    let stage = DeformStage::new(ctx)?;
-    let records = 0..count_u32("deformation records", gpu.records.len())?;
-    let (p, n, timings) = stage.run(&gpu, records, &positions, &normals)?;
-    let mut deformed = mesh.clone();
-    for (dst, c) in deformed
-        .positions
-        .iter_mut()
-        .chain(deformed.normals.iter_mut())
-        .zip(p.chunks_exact(3).chain(n.chunks_exact(3)))
-    {
-        (dst.x, dst.y, dst.z) = (c[0], c[1], c[2]);
-    }
+    let resolved = stack.at(time)?;
+    let (mut meshes, timings) = DeformStage::new(ctx)?.deform_meshes(&[(mesh, &resolved)])?;
+    let deformed = meshes.pop().ok_or_else(|| VkError::BufferUse {
+        name: "deform.apply".into(),
+        reason: "no mesh came back".into(),
+    })?;
     Ok((deformed, timings))
+}
+
+impl DeformStage<'_> {
+    /// Deforms every `(mesh, stack)` pair in one submission (one upload of all vertices, one
+    /// dispatch per mesh, one read-back) and returns the deformed meshes in order with the GPU
+    /// time of each dispatch. Meshes without normals get positions only.
+    ///
+    /// # Errors
+    /// A bad mesh or a stack the records cannot hold (before anything is uploaded), a size
+    /// over the device limits, or a Vulkan failure.
+    pub fn deform_meshes(
+        &self,
+        jobs: &[(&Mesh, &ResolvedStack)],
+    ) -> Result<(Vec<Mesh>, Vec<DispatchTime>), GpuDeformError> {
+        let ctx = self.ctx;
+        let mut gpu = GpuStack::default();
+        let mut ranges = Vec::with_capacity(jobs.len());
+        let (mut positions, mut normals) = (Vec::new(), Vec::new());
+        for (mesh, stack) in jobs {
+            check_mesh(mesh)?;
+            let records = gpu.push(stack)?;
+            let first = count_u32("deformed vertex count", positions.len() / 3)?;
+            positions.extend(mesh.positions.iter().flat_map(|p| p.to_array()));
+            if mesh.normals.len() == mesh.positions.len() {
+                normals.extend(mesh.normals.iter().flat_map(|n| n.to_array()));
+            } else {
+                normals.resize(positions.len(), 0.0);
+            }
+            let end = count_u32("deformed vertex count", positions.len() / 3)?;
+            ranges.push((records, first..end));
+        }
+        let bytes = (4 * positions.len().max(3)) as u64;
+        for what in ["deformed positions", "deformed normals"] {
+            ctx.check_storage_range(what, bytes)?;
+            ctx.check_allocation(what, bytes)?;
+        }
+        let inputs = DeformInputs::new(ctx, &gpu)?;
+        let mut position_buffer =
+            Buffer::new(ctx, "deform.positions", bytes, MemoryLocation::GpuToCpu)?;
+        let mut normal_buffer =
+            Buffer::new(ctx, "deform.normals", bytes, MemoryLocation::GpuToCpu)?;
+        if !positions.is_empty() {
+            position_buffer.write(bytemuck::cast_slice(&positions))?;
+            normal_buffer.write(bytemuck::cast_slice(&normals))?;
+        }
+        let mut batch = Batch::new(ctx, "deform")?;
+        for (records, vertices) in &ranges {
+            if vertices.is_empty() || records.is_empty() {
+                continue;
+            }
+            let target = DeformTarget {
+                positions: &position_buffer,
+                normals: Some(&normal_buffer),
+                vertices: vertices.clone(),
+            };
+            self.record(&mut batch, &inputs, records.clone(), &target)?;
+        }
+        let timings = batch.submit()?;
+        let out_positions: Vec<f32> = position_buffer.read(positions.len())?;
+        let out_normals: Vec<f32> = normal_buffer.read(normals.len())?;
+        let meshes = jobs
+            .iter()
+            .zip(&ranges)
+            .map(|((mesh, _), (_, vertices))| {
+                let span = 3 * vertices.start as usize..3 * vertices.end as usize;
+                let mut deformed = (*mesh).clone();
+                let unpack = |v: &[f32]| -> Vec<Vec3> {
+                    v.chunks_exact(3)
+                        .map(|c| Vec3::new(c[0], c[1], c[2]))
+                        .collect()
+                };
+                deformed.positions = unpack(&out_positions[span.clone()]);
+                if mesh.normals.len() == mesh.positions.len() {
+                    deformed.normals = unpack(&out_normals[span]);
+                }
+                deformed
+            })
+            .collect();
+        Ok((meshes, timings))
+    }
 }

@@ -5,6 +5,8 @@
 
 use serde::Deserialize;
 
+pub use super::deform::{AnimationSection, DeformEntry, ExtensionName, TimeFunctionEntry};
+
 /// A whole scene file.
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -26,6 +28,11 @@ pub struct SceneFile {
     /// `[[objects]]`.
     #[serde(default)]
     pub objects: Vec<ObjectEntry>,
+    /// `[animation]`: the master clock.
+    pub animation: Option<AnimationSection>,
+    /// `[[functions]]`: time functions the deformations' numbers may name.
+    #[serde(default)]
+    pub functions: Vec<TimeFunctionEntry>,
 }
 
 /// `[image]`.
@@ -249,6 +256,13 @@ pub struct ObjectEntry {
     /// Object-to-world steps, first listed applied first.
     #[serde(default)]
     pub transforms: Vec<TransformStep>,
+    /// Deformations in object coordinates, first listed applied first (before `transforms`).
+    #[serde(default)]
+    pub deform: Vec<DeformEntry>,
+    /// Name of the object whose deformations this one follows (thesis 2.4.2).
+    pub parent: Option<String>,
+    /// How the parent's control functions extend over this object.
+    pub extension: Option<ExtensionName>,
     /// Primitive centre.
     pub center: Option<[f64; 3]>,
     /// Cube side.

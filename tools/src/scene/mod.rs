@@ -9,6 +9,7 @@
 
 mod camera;
 mod check;
+pub mod deform;
 mod file;
 mod lights;
 mod locate;
@@ -20,6 +21,7 @@ use std::io::Read;
 use std::path::Path;
 
 use glam::Vec3;
+use imsynth_kernel::deform::{MasterClock, Stack};
 use imsynth_kernel::scene::{Scene, MAX_IMAGE_SIDE};
 use imsynth_kernel::shade::ShadingMode;
 
@@ -33,6 +35,7 @@ use check::{color, invalid, to_f32, Invalid};
 use file::SceneFile;
 use locate::{FieldPath, SpanTree};
 
+use crate::animate::Animation;
 use crate::error::{Error, FileError, SceneFileError};
 
 /// The built-in default scene (tools/scenes/default.toml): the lab's primitives on a ground
@@ -74,6 +77,8 @@ pub struct LoadedScene {
     pub source_hash: u64,
     /// Non-fatal problems (e.g. degenerate OBJ faces dropped).
     pub warnings: Vec<String>,
+    /// The master clock and the objects' deformations ([`crate::animate`]).
+    pub animation: Animation,
 }
 
 /// FNV-1a, 64 bits (Fowler, Noll, Vo): `h = 0xcbf29ce484222325`, then for each byte
@@ -92,10 +97,18 @@ pub fn source_hash(bytes: &[u8]) -> u64 {
 /// # Errors
 /// [`Error::File`] when the file cannot be read, [`Error::Scene`] when it is not a valid scene.
 pub fn load_scene(path: &Path, overrides: &Overrides) -> Result<LoadedScene, Error> {
+    let text = read_text(path, "read scene")?;
+    let base_dir = path.parent().unwrap_or(Path::new(""));
+    Ok(parse_scene(&text, path, base_dir, overrides)?)
+}
+
+/// The UTF-8 text of `path`, at most [`MAX_SCENE_FILE_BYTES`]; `action` names the read in
+/// errors.
+fn read_text(path: &Path, action: &'static str) -> Result<String, Error> {
     let mut bytes = Vec::new();
     std::fs::File::open(path)
         .and_then(|f| f.take(MAX_SCENE_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(FileError::on("read scene", path))?;
+        .map_err(FileError::on(action, path))?;
     if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
         return Err(SceneFileError {
             file: path.to_path_buf(),
@@ -105,17 +118,18 @@ pub fn load_scene(path: &Path, overrides: &Overrides) -> Result<LoadedScene, Err
         }
         .into());
     }
-    let text = std::str::from_utf8(&bytes).map_err(|e| {
-        let valid = std::str::from_utf8(&bytes[..e.valid_up_to()]).unwrap_or_default();
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let valid_up_to = e.utf8_error().valid_up_to();
+        let valid = std::str::from_utf8(&bytes[..valid_up_to]).unwrap_or_default();
         SceneFileError {
             file: path.to_path_buf(),
             position: Some(line_column(valid, valid.len())),
             field: String::new(),
             message: "the file is not valid UTF-8".into(),
         }
-    })?;
-    let base_dir = path.parent().unwrap_or(Path::new(""));
-    Ok(parse_scene(text, path, base_dir, overrides)?)
+        .into()
+    })
 }
 
 /// The built-in default scene ([`DEFAULT_SCENE_TOML`]), parsed like any file.
@@ -142,6 +156,70 @@ pub fn parse_scene(
     base_dir: &Path,
     overrides: &Overrides,
 ) -> Result<LoadedScene, SceneFileError> {
+    let mut warnings = Vec::new();
+    let (scene, animation) = parse_toml(text, file, |f: &SceneFile| {
+        convert(f, base_dir, overrides, &mut warnings)
+    })?;
+    Ok(LoadedScene {
+        scene,
+        source_hash: source_hash(text.as_bytes()),
+        warnings,
+        animation,
+    })
+}
+
+/// A deformation spec file (`imsynth deform --spec`): `[animation]`, `[[functions]]` and a
+/// top-level `deform = [...]` list, as in a scene file.
+#[derive(Debug, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SpecFile {
+    animation: Option<deform::AnimationSection>,
+    #[serde(default)]
+    functions: Vec<deform::TimeFunctionEntry>,
+    #[serde(default)]
+    deform: Vec<deform::DeformEntry>,
+}
+
+/// Parses a deformation spec (see `imsynth deform`): its stack and master clock. Every
+/// frame's stack is resolved once, so a bad parameter is reported here.
+///
+/// # Errors
+/// The first syntax, type or value error, with file, line, column and field path.
+pub fn parse_spec(text: &str, file: &Path) -> Result<(Stack, MasterClock), SceneFileError> {
+    parse_toml(text, file, |f: &SpecFile| {
+        let root = FieldPath::root();
+        let clock = deform::build_clock(f.animation.as_ref(), &root.key("animation"))?;
+        let (functions, names) = deform::build_functions(&f.functions, &root.key("functions"))?;
+        let stack = Stack {
+            functions,
+            entries: deform::build_entries(&f.deform, &names, &root.key("deform"))?,
+        };
+        for (frame, time) in clock.ticks() {
+            stack.at(time).map_err(|e| Invalid {
+                field: root.key("deform"),
+                message: format!("at frame {frame} (time {time}): {e}"),
+            })?;
+        }
+        Ok((stack, clock))
+    })
+}
+
+/// Reads and parses the deformation spec file `path` ([`parse_spec`]).
+///
+/// # Errors
+/// [`Error::File`] when it cannot be read, [`Error::Scene`] when it is not a valid spec.
+pub fn load_spec(path: &Path) -> Result<(Stack, MasterClock), Error> {
+    let text = read_text(path, "read deformation spec")?;
+    Ok(parse_spec(&text, path)?)
+}
+
+/// TOML `text` parsed into `T` and converted by `convert`; every error is placed at its file,
+/// line, column and field path.
+fn parse_toml<T: serde::de::DeserializeOwned, R>(
+    text: &str,
+    file: &Path,
+    convert: impl FnOnce(&T) -> Result<R, Invalid>,
+) -> Result<R, SceneFileError> {
     let error = |position: Option<(usize, usize)>, field: String, message: &str| SceneFileError {
         file: file.to_path_buf(),
         position,
@@ -151,7 +229,7 @@ pub fn parse_scene(
     let at = |offset: usize| line_column(text, offset);
     let tree = SpanTree::parse(text)
         .map_err(|e| error(e.span().map(|s| at(s.start)), String::new(), e.message()))?;
-    let scene_file: SceneFile = toml::from_str(text).map_err(|e| {
+    let parsed: T = toml::from_str(text).map_err(|e| {
         let field = e
             .span()
             .map(|s| tree.path_at(s.start).to_string())
@@ -162,23 +240,17 @@ pub fn parse_scene(
             &with_hint(e.message(), &field),
         )
     })?;
-    let mut warnings = Vec::new();
-    let scene = convert(&scene_file, base_dir, overrides, &mut warnings).map_err(|e| {
+    convert(&parsed).map_err(|e| {
         error(
             tree.span_of(&e.field).map(|s| at(s.start)),
             e.field.to_string(),
             &e.message,
         )
-    })?;
-    Ok(LoadedScene {
-        scene,
-        source_hash: source_hash(text.as_bytes()),
-        warnings,
     })
 }
 
 /// The keys of the top level of a scene file.
-const TOP_LEVEL_KEYS: [&str; 7] = [
+const TOP_LEVEL_KEYS: [&str; 9] = [
     "image",
     "camera",
     "ambient",
@@ -186,6 +258,8 @@ const TOP_LEVEL_KEYS: [&str; 7] = [
     "lights",
     "materials",
     "objects",
+    "animation",
+    "functions",
 ];
 
 /// toml's `message`, with a hint when a top-level key was read as part of the table `field`
@@ -237,7 +311,7 @@ fn convert(
     base_dir: &Path,
     overrides: &Overrides,
     warnings: &mut Vec<String>,
-) -> Result<Scene, Invalid> {
+) -> Result<(Scene, Animation), Invalid> {
     let root = FieldPath::root();
     let image = root.key("image");
     let section = f.image.as_ref();
@@ -285,10 +359,41 @@ fn convert(
         cull_backfaces: f.cull_backfaces.unwrap_or(false),
     };
     scene.validate().map_err(|e| Invalid {
-        field: root,
+        field: root.clone(),
         message: e.to_string(),
     })?;
-    Ok(scene)
+    let animation = build_animation(f, &scene)?;
+    Ok((scene, animation))
+}
+
+/// `[animation]`, `[[functions]]` and the objects' `deform`, `parent` and `extension`; every
+/// frame's stacks are resolved once here, so a bad parameter is reported at load time.
+fn build_animation(f: &SceneFile, scene: &Scene) -> Result<Animation, Invalid> {
+    let root = FieldPath::root();
+    let clock = deform::build_clock(f.animation.as_ref(), &root.key("animation"))?;
+    let (functions, names) = deform::build_functions(&f.functions, &root.key("functions"))?;
+    let nodes: Vec<deform::NodeEntry<'_>> = f
+        .objects
+        .iter()
+        .zip(&scene.objects)
+        .enumerate()
+        .map(|(i, (entry, object))| deform::NodeEntry {
+            name: &object.name,
+            deform: &entry.deform,
+            parent: entry.parent.as_deref(),
+            extension: entry.extension,
+            path: root.key("objects").index(i),
+        })
+        .collect();
+    let hierarchy = deform::build_hierarchy(&nodes, &functions, &names)?;
+    let animation = Animation { clock, hierarchy };
+    for (frame, time) in animation.clock.ticks() {
+        animation.stacks(time).map_err(|(i, e)| Invalid {
+            field: root.key("objects").index(i).key("deform"),
+            message: format!("at frame {frame} (time {time}): {e}"),
+        })?;
+    }
+    Ok(animation)
 }
 
 #[cfg(test)]

@@ -1,0 +1,228 @@
+//! Animated scenes (issue 5; thesis 2.4.3 and A.3): the master clock and the deformation
+//! hierarchy of a scene's objects, and the scene of one frame with every deformed mesh
+//! replaced, deformed on the GPU (`imsynth_vk::deform`, before rasterization or ray tracing)
+//! or by the CPU reference (`imsynth_kernel::deform`, in `f64`).
+//!
+//! Deformations act in object coordinates, before the object's `transforms`; normals follow
+//! Barr's rule `normalize(det(J) J^-T n)`, so shading stays exact.
+
+use std::ops::Range;
+
+use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
+use imsynth_kernel::mesh::Mesh;
+use imsynth_kernel::scene::Scene;
+use imsynth_vk::deform::{DeformStage, GpuDeformError};
+
+use crate::error::Error;
+
+/// The master clock and one hierarchy node per scene object (same order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Animation {
+    /// The frames and their times.
+    pub clock: MasterClock,
+    /// The objects' deformations.
+    pub hierarchy: Hierarchy,
+}
+
+impl Animation {
+    /// No deformation, one frame at time 0.
+    #[must_use]
+    pub fn still(objects: usize) -> Self {
+        Self {
+            clock: MasterClock {
+                frames: 1,
+                start: 0.0,
+                end: 0.0,
+            },
+            hierarchy: Hierarchy {
+                nodes: vec![Default::default(); objects],
+            },
+        }
+    }
+
+    /// Whether object `i` is deformed: it or one of its ancestors has deformations.
+    #[must_use]
+    pub fn is_deformed(&self, i: usize) -> bool {
+        let nodes = &self.hierarchy.nodes;
+        let (mut at, mut hops) = (Some(i), 0);
+        while let Some(n) = at.and_then(|j| nodes.get(j)) {
+            if !n.stack.entries.is_empty() {
+                return true;
+            }
+            hops += 1;
+            if hops > nodes.len() {
+                return false;
+            }
+            at = n.parent;
+        }
+        false
+    }
+
+    /// Whether any object is deformed.
+    #[must_use]
+    pub fn is_animated(&self) -> bool {
+        (0..self.hierarchy.nodes.len()).any(|i| self.is_deformed(i))
+    }
+
+    /// The time of `frame`.
+    ///
+    /// # Errors
+    /// A frame past the clock's last ([`Error::Usage`]).
+    pub fn time(&self, frame: u32) -> Result<f64, Error> {
+        self.clock.time(frame).ok_or_else(|| {
+            Error::Usage(format!(
+                "frame {frame} is past the master clock's {} frame(s) (frames 0..{})",
+                self.clock.frames, self.clock.frames
+            ))
+        })
+    }
+
+    /// The resolved stack of every deformed object at `time` (`None` for the others).
+    ///
+    /// # Errors
+    /// The first object whose stack does not resolve, with its index.
+    pub fn stacks(&self, time: f64) -> Result<Vec<Option<ResolvedStack>>, (usize, DeformError)> {
+        (0..self.hierarchy.nodes.len())
+            .map(|i| {
+                if self.is_deformed(i) {
+                    self.hierarchy.at(i, time).map(Some).map_err(|e| (i, e))
+                } else {
+                    Ok(None)
+                }
+            })
+            .collect()
+    }
+}
+
+/// Where deformations run.
+pub enum Deformer<'a, 'c> {
+    /// The GPU kernel.
+    Gpu(&'a DeformStage<'c>),
+    /// The CPU reference.
+    Cpu,
+}
+
+/// `scene` at `frame` of `animation`: every deformed object's mesh replaced by its deformed
+/// mesh. A scene without deformations is returned as it is.
+///
+/// # Errors
+/// A frame past the clock, a stack that does not resolve or a mesh that does not deform
+/// (65, naming the object and frame), or a Vulkan failure.
+pub fn frame_scene(
+    scene: &Scene,
+    animation: &Animation,
+    frame: u32,
+    deformer: &Deformer<'_, '_>,
+) -> Result<Scene, Error> {
+    let time = animation.time(frame)?;
+    let named = |i: usize, source: DeformError| Error::Deform {
+        object: scene
+            .objects
+            .get(i)
+            .map_or_else(|| format!("objects[{i}]"), |o| o.name.clone()),
+        frame,
+        source,
+    };
+    let stacks = animation.stacks(time).map_err(|(i, e)| named(i, e))?;
+    let jobs: Vec<(usize, &ResolvedStack)> = stacks
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.as_ref().map(|s| (i, s)))
+        .filter(|(i, _)| *i < scene.objects.len())
+        .collect();
+    let mut out = scene.clone();
+    if jobs.is_empty() {
+        return Ok(out);
+    }
+    match deformer {
+        Deformer::Cpu => {
+            for &(i, stack) in &jobs {
+                out.objects[i].mesh = stack
+                    .deform_mesh(&scene.objects[i].mesh)
+                    .map_err(|e| named(i, e))?;
+            }
+        }
+        Deformer::Gpu(stage) => {
+            let pairs: Vec<_> = jobs
+                .iter()
+                .map(|&(i, s)| (&scene.objects[i].mesh, s))
+                .collect();
+            let (meshes, _) = stage.deform_meshes(&pairs).map_err(|e| match e {
+                // The stacks and meshes are checked before anything runs; name the first object.
+                GpuDeformError::Deform(d) => named(jobs[0].0, d),
+                GpuDeformError::Vk(v) => Error::Vk(v),
+            })?;
+            for (&(i, _), mesh) in jobs.iter().zip(meshes) {
+                out.objects[i].mesh = mesh;
+            }
+        }
+    }
+    for &(i, _) in &jobs {
+        check_finite(&out.objects[i].mesh).map_err(|e| named(i, e))?;
+    }
+    Ok(out)
+}
+
+/// Checks that a deformed mesh's positions are finite (a control function can overflow).
+///
+/// # Errors
+/// The first vertex that is not finite.
+pub fn check_finite(mesh: &Mesh) -> Result<(), DeformError> {
+    match mesh.positions.iter().position(|p| !p.is_finite()) {
+        Some(v) => Err(DeformError::Encoding(format!(
+            "the deformation sends vertex {v} to a point that is not finite"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// Parses a frame range: `N`, `A..B` (B excluded) or `A..=B`.
+///
+/// # Errors
+/// Text that is not a range, or an empty range ([`Error::Usage`]).
+pub fn parse_frames(text: &str) -> Result<Range<u32>, Error> {
+    let bad = || {
+        Error::Usage(format!(
+            "--frames must be N, A..B (B excluded) or A..=B, got '{text}'"
+        ))
+    };
+    let num = |s: &str| s.trim().parse::<u32>().map_err(|_| bad());
+    let range = if let Some((a, b)) = text.split_once("..=") {
+        num(a)?..num(b)?.checked_add(1).ok_or_else(bad)?
+    } else if let Some((a, b)) = text.split_once("..") {
+        num(a)?..num(b)?
+    } else {
+        let n = num(text)?;
+        n..n.checked_add(1).ok_or_else(bad)?
+    };
+    if range.is_empty() {
+        return Err(Error::Usage(format!("--frames '{text}' is an empty range")));
+    }
+    Ok(range)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn frame_ranges_parse_like_rust_ranges() {
+        assert_eq!(parse_frames("0..50").unwrap(), 0..50);
+        assert_eq!(parse_frames("3..=5").unwrap(), 3..6);
+        assert_eq!(parse_frames("7").unwrap(), 7..8);
+        for bad in [
+            "",
+            "a..b",
+            "5..5",
+            "9..2",
+            "-1..3",
+            "1..2..3",
+            "4294967295..=4294967295",
+        ] {
+            assert!(
+                matches!(parse_frames(bad), Err(Error::Usage(_))),
+                "'{bad}' accepted"
+            );
+        }
+    }
+}
