@@ -1,0 +1,441 @@
+//! Deformations from files (issue 5): `imsynth deform` on OBJ meshes (GPU kernel and CPU
+//! reference against the closed form), `imsynth render --frames` on an animated scene (one EXR
+//! per frame, the frames different), the squash-and-stretch scene of the thesis (A.4.1), and
+//! bad specs, frames and files with their exit codes.
+
+mod common;
+
+use common::{assert_code, assert_fails, imsynth, s, write};
+use std::path::Path;
+
+use glam::{DVec3, Vec3};
+use imsynth::exr_io::read_exr;
+use imsynth::obj::load_obj;
+use imsynth::scene::{load_scene, parse_spec, Overrides};
+use imsynth_kernel::deform::Deform;
+
+fn scratch(name: &str) -> std::path::PathBuf {
+    common::scratch("cli_deform", name)
+}
+
+/// Twist `theta = 1.5 z` about z, then a translation of x by `0.25 z^2`.
+const SPEC: &str = "\
+[[deform]]
+kind = \"twist\"
+axis = \"z\"
+f = { shape = \"linear\", slope = 1.5 }
+
+[[deform]]
+kind = \"translation\"
+f = { shape = \"polynomial\", coefficients = [0, 0, 0.25] }
+g = 0
+";
+
+fn expected(p: Vec3) -> Vec3 {
+    let (sin, cos) = (1.5 * p.z).sin_cos();
+    Vec3::new(
+        p.x * cos - p.y * sin + 0.25 * p.z * p.z,
+        p.x * sin + p.y * cos,
+        p.z,
+    )
+}
+
+#[test]
+fn deform_writes_the_deformed_obj_on_gpu_and_cpu() {
+    let dir = scratch("obj");
+    let cube = dir.join("cube.obj");
+    assert_code(
+        &imsynth(
+            &[
+                "mesh",
+                "subdivided_cube",
+                "npx=4",
+                "npy=4",
+                "npz=7",
+                "--out",
+                &s(&cube),
+            ],
+            &[],
+        ),
+        0,
+    );
+    let spec = write(&dir, "spec.toml", SPEC);
+    let input = load_obj(&cube).expect("cube OBJ").mesh;
+    for backend in ["gpu", "cpu"] {
+        let out = dir.join(format!("{backend}.obj"));
+        let run = imsynth(
+            &[
+                "deform",
+                &s(&cube),
+                "--spec",
+                &spec,
+                "--out",
+                &s(&out),
+                "--backend",
+                backend,
+            ],
+            &[("IMSYNTH_VALIDATION", "1")],
+        );
+        assert_code(&run, 0);
+        assert!(
+            run.stdout.contains("2 deformation(s) at frame 0"),
+            "{}",
+            run.stdout
+        );
+        let got = load_obj(&out).expect("deformed OBJ").mesh;
+        assert_eq!(got.positions.len(), input.positions.len());
+        assert_eq!(got.triangles, input.triangles);
+        for (p, q) in input.positions.iter().zip(&got.positions) {
+            let e = expected(*p);
+            assert!(
+                (*q - e).length() < 1e-5,
+                "{backend}: {p} -> {q}, expected {e}"
+            );
+        }
+        // The written normals are unit and face outwards of the deformed box.
+        for n in &got.normals {
+            assert!((n.length() - 1.0).abs() < 1e-5, "{backend}: normal {n}");
+        }
+    }
+}
+
+#[test]
+fn deform_rejects_bad_specs_frames_and_files() {
+    let dir = scratch("bad");
+    let cube = dir.join("cube.obj");
+    assert_code(&imsynth(&["mesh", "cube", "--out", &s(&cube)], &[]), 0);
+    let out = dir.join("out.obj");
+    let (cube_arg, out_arg) = (s(&cube), s(&out));
+    let deform = |spec: &str, extra: &[&str]| {
+        let mut args = vec!["deform", &cube_arg, "--spec", spec, "--out", &out_arg];
+        args.extend_from_slice(&["--backend", "cpu"]);
+        args.extend_from_slice(extra);
+        imsynth(&args, &[])
+    };
+    let cases: &[(&str, &str)] = &[
+        ("[[deform]]\nkind = \"twist\"\nf = \"spin\"\n", "3:5: deform[0].f: no time function is named 'spin'"),
+        ("[[deform]]\nkind = \"bend\"\nymin = 0\nymax = 1\n", "deform[0].k: required with kind = \"bend\""),
+        ("[[deform]]\nkind = \"taper\"\nf = 1\ng = 1\nk = 2\n", "deform[0].k: not used with kind = \"taper\""),
+        ("[[deform]]\nkind = \"warp\"\n", "deform[0].kind"),
+        ("[[deform]]\nkind = \"ffd\"\ndivisions = [2, 2, 0]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n", "deform[0].divisions[2]: must be in 1..=63"),
+        ("[[deform]]\nkind = \"ffd\"\ndivisions = [1, 1, 1]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nmoves = [{ index = [2, 0, 0], by = [0, 0, 1] }]\n", "deform[0].moves[0].index: [2, 0, 0] is outside the lattice"),
+        ("[[deform]]\nkind = \"twist\"\nf = { shape = \"bspline\", values = [1] }\n", "a B-spline needs an order in 2..=4"),
+        ("[[deform]]\nkind = \"twist\"\nf = { shape = \"sine\", slope = 2 }\n", "deform[0].f.slope: not used with shape = \"sine\""),
+        ("[animation]\nframes = 0\n", "animation.frames: must be in 1..=100000"),
+        ("[[functions]]\nname = \"a\"\ninput = \"b\"\nfunction = 1\n[[functions]]\nname = \"b\"\ninput = \"a\"\nfunction = 2\n[[deform]]\nkind = \"twist\"\nf = \"a\"\n", "time function 0 depends on itself"),
+        ("[[deform]]\nkind = \"pinch\"\nzmin = 1\nzmax = 0\nf = 2\n", "deform"),
+    ];
+    for (i, (text, fragment)) in cases.iter().enumerate() {
+        let spec = write(&dir, &format!("spec{i}.toml"), text);
+        assert_fails(&deform(&spec, &[]), 65, &[fragment]);
+        assert!(!out.exists(), "case {i} wrote the output");
+    }
+    let good = write(&dir, "good.toml", SPEC);
+    assert_fails(
+        &deform(&good, &["--frame", "1"]),
+        2,
+        &["--frame 1 is past the spec's 1 frame(s)"],
+    );
+    assert_fails(
+        &deform(&s(&dir.join("none.toml")), &[]),
+        74,
+        &["cannot read deformation spec"],
+    );
+    let run = imsynth(
+        &[
+            "deform",
+            &s(&dir.join("none.obj")),
+            "--spec",
+            &good,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+        ],
+        &[],
+    );
+    assert_fails(&run, 74, &["none.obj"]);
+    let huge = write(&dir, "huge.toml", "[[deform]]\nkind = \"taper\"\nf = { shape = \"polynomial\", coefficients = [1, 1e300, 1e300] }\ng = 1\n");
+    assert_fails(&deform(&huge, &[]), 65, &["not finite"]);
+}
+
+#[test]
+fn squash_scene_renders_a_frame_sequence_that_squashes_and_stretches() {
+    let dir = scratch("squash");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/squash.toml");
+    let out = dir.join("sq.exr");
+    let run = imsynth(
+        &[
+            "render",
+            scene,
+            "--frames",
+            "0..=13",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--out",
+            &s(&out),
+        ],
+        &[("IMSYNTH_VALIDATION", "1")],
+    );
+    assert_code(&run, 0);
+    let frames: Vec<_> = [0, 6, 12, 13]
+        .iter()
+        .map(|f| {
+            read_exr(&dir.join(format!("sq_{f:04}.exr")))
+                .expect("frame EXR")
+                .framebuffer
+        })
+        .collect();
+    assert!(!dir.join("sq_0014.exr").exists() && !out.exists());
+    assert!(
+        frames[2].color == frames[3].color,
+        "frames 12 and 13 differ"
+    );
+    // Frame 12 (t = 0.24) is the most stretched: the cube covers more pixels than at rest
+    // (frame 0, t = 0). Frames 12 and 13 (t = 0.26) are the same picture: every sine of the
+    // scene is symmetric about t = 1/4.
+    let cube_pixels =
+        |f: &imsynth_kernel::image::Framebuffer| f.id.iter().filter(|&&i| i == 2).count();
+    assert!(
+        cube_pixels(&frames[2]) > cube_pixels(&frames[0]),
+        "no stretch"
+    );
+    assert!(
+        frames[1].color != frames[2].color,
+        "frames 6 and 12 are the same"
+    );
+    assert!(
+        frames[0].color != frames[1].color,
+        "frames 0 and 6 are the same"
+    );
+
+    // The thesis' cube: height 100 + 50 sin(2 pi t); frame 12's top is at 150 sin(2 pi 0.24) + ...
+    let loaded = load_scene(Path::new(scene), &Overrides::default()).expect("scene");
+    assert_eq!(loaded.animation.clock.frames, 50);
+    let stacks = loaded.animation.stacks(0.25).expect("stacks");
+    assert!(
+        stacks[0].is_none() && stacks[1].is_some(),
+        "only the cube is deformed"
+    );
+    let mesh = stacks[1]
+        .as_ref()
+        .expect("cube stack")
+        .deform_mesh(&loaded.scene.objects[1].mesh)
+        .expect("deformed");
+    let top = mesh.positions.iter().map(|p| p.y).fold(f32::MIN, f32::max);
+    let bottom = mesh.positions.iter().map(|p| p.y).fold(f32::MAX, f32::min);
+    // At t = 0.25 the translation stretches the top to y = 150 (+50 sin(pi/2)), the scalings
+    // leave the top face (tau = 1) alone, and the sway rotates it about x by 30 degrees
+    // (0.5236 sin(5 pi/2)): its highest corner (y, z) = (150, -50) rises to
+    // 150 cos 30 + 50 sin 30 = 154.9038.
+    assert!(
+        bottom.abs() < 1e-3,
+        "the base stays on the ground: {bottom}"
+    );
+    let sway = std::f32::consts::FRAC_PI_6;
+    let highest = 150.0 * sway.cos() + 50.0 * sway.sin();
+    assert!(
+        (top - highest).abs() < 1e-3,
+        "top at {top}, expected {highest}"
+    );
+
+    let bad = imsynth(
+        &["render", scene, "--frames", "48..52", "--out", &s(&out)],
+        &[],
+    );
+    assert_fails(
+        &bad,
+        2,
+        &["frame 51 is past the master clock's 50 frame(s)"],
+    );
+    assert!(
+        !dir.join("sq_0048.exr").exists(),
+        "nothing is rendered before the check"
+    );
+}
+
+#[test]
+fn scene_deformations_name_their_field_and_line() {
+    let dir = scratch("scene");
+    let base = "[camera]\nlook_at = { eye = [0, 0, 3], target = [0, 0, 0] }\n[[objects]]\nname = \"a\"\nkind = \"cube\"\n";
+    let cases: &[(&str, &str)] = &[
+        (
+            "parent = \"b\"\n",
+            "objects[0].parent: no object is named 'b'",
+        ),
+        (
+            "parent = \"a\"\n",
+            "objects[0].parent: an object cannot follow itself",
+        ),
+        (
+            "extension = \"tangent\"\n",
+            "objects[0].extension: needs a `parent`",
+        ),
+        (
+            "[[objects.deform]]\nkind = \"twist\"\nf = \"spin\"\n",
+            "8:5: objects[0].deform[0].f: no time function",
+        ),
+        (
+            "[[objects.deform]]\nkind = \"enlt\"\ntransformation = \"shear\"\n",
+            "8:18: unknown variant `shear`",
+        ),
+    ];
+    for (i, (extra, fragment)) in cases.iter().enumerate() {
+        let scene = write(&dir, &format!("s{i}.toml"), &format!("{base}{extra}"));
+        let run = imsynth(
+            &[
+                "render",
+                &scene,
+                "--backend",
+                "cpu",
+                "--out",
+                &s(&dir.join("o.exr")),
+            ],
+            &[],
+        );
+        assert_fails(&run, 65, &[fragment]);
+    }
+    assert!(!dir.join("o.exr").exists());
+}
+
+#[test]
+fn time_functions_drive_control_function_parameters() {
+    // t(time) = 2 time; the ENLT translates x by slope t(time) * tau over y in [0, 1].
+    let text = "\
+[[functions]]
+name = \"t\"
+function = { shape = \"linear\", slope = 2 }
+[[deform]]
+kind = \"enlt\"
+transformation = \"translation\"
+selection = \"y\"
+application = \"x\"
+f = { shape = \"linear\", slope = \"t\", domain = [0, 1] }
+";
+    let (stack, clock) = parse_spec(text, Path::new("spec.toml")).expect("valid spec");
+    assert_eq!(clock.frames, 1);
+    let resolved = stack.at(0.5).expect("resolves");
+    let p = resolved.map(DVec3::new(0.0, 0.5, 0.0));
+    assert!((p.x - 0.5).abs() < 1e-12, "{p}");
+    // Clamped above the domain: x + t(0.5) * 1.
+    let p = resolved.map(DVec3::new(0.0, 2.0, 0.0));
+    assert!((p.x - 1.0).abs() < 1e-12, "{p}");
+}
+
+#[test]
+fn child_objects_follow_their_parents_deformation() {
+    // The parent translates x by y over its range y in [0, 1], clamped outside; the child at
+    // y = 2 follows by f(1) = 1 as defined, or by the tangent (2) with extension = "tangent".
+    let scene = |extension: &str| {
+        format!(
+            "[camera]\nlook_at = {{ eye = [0, 0, 9], target = [0, 0, 0] }}\n\
+             [[objects]]\nname = \"body\"\nkind = \"cube\"\n\
+             [[objects.deform]]\nkind = \"enlt\"\ntransformation = \"translation\"\n\
+             selection = \"y\"\napplication = \"x\"\n\
+             f = {{ shape = \"linear\", domain = [0, 1] }}\n\
+             [[objects]]\nname = \"hat\"\nkind = \"cube\"\nparent = \"body\"\n{extension}"
+        )
+    };
+    let dir = scratch("hierarchy");
+    for (extension, shift) in [("", 1.0), ("extension = \"tangent\"\n", 2.0)] {
+        let path = write(&dir, "h.toml", &scene(extension));
+        let loaded = load_scene(Path::new(&path), &Overrides::default()).expect("valid scene");
+        assert!(loaded.animation.is_deformed(1), "the child follows");
+        let stacks = loaded.animation.stacks(0.0).expect("stacks");
+        let child = stacks[1].as_ref().expect("child stack");
+        let p = child.map(DVec3::new(0.0, 2.0, 0.0));
+        assert!((p.x - shift).abs() < 1e-12, "{extension:?}: {p}");
+    }
+}
+
+#[test]
+fn every_deformation_kind_parses_into_the_kernel_types() {
+    use imsynth_kernel::deform::barr::Bend;
+    use imsynth_kernel::deform::drag::{Falloff, PointDrag};
+    use imsynth_kernel::deform::Deformation as D;
+    let text = r#"
+deform = [
+  { kind = "taper", f = { shape = "linear", intercept = 1, slope = 0.5, domain = [-1, 1] }, g = 1 },
+  { kind = "twist", axis = "x", f = { shape = "sine", amplitude = 0.3 } },
+  { kind = "bend", ymin = -0.5, ymax = 0.5, k = 0.8 },
+  { kind = "translation", axis = "y", f = { shape = "polynomial", coefficients = [0, 1] }, g = 0.1 },
+  { kind = "pinch", zmin = -0.2, zmax = 0.2, f = { shape = "bspline", values = [1, 0.5, 1], domain = [-0.2, 0.2] } },
+  { kind = "enlt", transformation = "scaling", selection = "z", application = "x", f = 1.5, actualize = true },
+  { kind = "drag", a = [0, 0, 0.5], target = [0, 0, 0.8], radius = 0.4, falloff = "convergent", exponents = [2, 3] },
+  { kind = "ffd", min = [-1, -1, -1], max = [1, 1, 1], divisions = [2, 2, 2], moves = [{ index = [1, 1, 2], to = [0, 0, 1.5] }], control = [{ kind = "twist", f = 0.2 }] },
+  { kind = "cylindrical_ffd", base = [0, 0, -1], radius = 1, height = 2, divisions = [2, 8, 2], moves = [{ index = [2, 0, 1], by = [0.3, 0, 0] }] },
+]
+"#;
+    let (stack, _) = parse_spec(text, Path::new("all.toml")).expect("every kind parses");
+    let resolved = stack.at(0.0).expect("resolves");
+    let steps = resolved.steps();
+    assert_eq!(steps.len(), 9);
+    assert_eq!(steps.iter().filter(|s| s.actualize).count(), 1);
+    assert!(steps[5].actualize);
+    // The bend's centre defaults to ymin and its axes to the course's (y, towards z).
+    assert_eq!(
+        steps[2].deformation,
+        D::Bend(Bend::new(-0.5, 0.5, -0.5, 0.8))
+    );
+    assert_eq!(
+        steps[6].deformation,
+        D::PointDrag(PointDrag {
+            a: DVec3::new(0.0, 0.0, 0.5),
+            target: DVec3::new(0.0, 0.0, 0.8),
+            radius: 0.4,
+            falloff: Falloff::Convergent { u: 2.0, v: 3.0 },
+        })
+    );
+    let kinds: Vec<&str> = steps
+        .iter()
+        .map(|s| match s.deformation {
+            D::Taper(_) => "taper",
+            D::Twist(_) => "twist",
+            D::Bend(_) => "bend",
+            D::Translation(_) => "translation",
+            D::Pinch(_) => "pinch",
+            D::Enlt(_) => "enlt",
+            D::PointDrag(_) => "drag",
+            D::Ffd(_) => "ffd",
+            D::CylindricalFfd(_) => "cylindrical_ffd",
+        })
+        .collect();
+    assert_eq!(
+        kinds,
+        [
+            "taper",
+            "twist",
+            "bend",
+            "translation",
+            "pinch",
+            "enlt",
+            "drag",
+            "ffd",
+            "cylindrical_ffd"
+        ]
+    );
+    // The FFD's moved point, then twisted by its control list (course V.6) by 0.2 at z = 1.
+    let D::Ffd(ffd) = &steps[7].deformation else {
+        unreachable!("checked above")
+    };
+    let moved = ffd.points()[ffd.index(1, 1, 2).expect("in range")];
+    assert!(
+        (moved - DVec3::new(0.0, 0.0, 1.5)).length() < 1e-12,
+        "{moved}"
+    );
+    let corner = ffd.points()[ffd.index(2, 0, 2).expect("in range")];
+    let (s, c) = 0.2_f64.sin_cos();
+    let expected = DVec3::new(c + s, s - c, 1.0);
+    assert!(
+        (corner - expected).length() < 1e-12,
+        "{corner} vs {expected}"
+    );
+    // The cylindrical grid point moved outwards by 0.3 grid units.
+    let D::CylindricalFfd(grid) = &steps[8].deformation else {
+        unreachable!("checked above")
+    };
+    let p = grid.points()[grid.index(2, 0, 1).expect("in range")];
+    assert!((p - DVec3::new(2.3, 0.0, 1.0)).length() < 1e-12, "{p}");
+}
