@@ -226,11 +226,19 @@ fn missing_reference_fails_and_cpu_never_updates() {
 fn cpu_reference_renderers_match_the_gpu_references_of_zbuffer_scenes() {
     let dir = reference_dir();
     let all = imsynth::reference::load_index(&dir).unwrap();
+    // Deformed scenes are left out: the GPU deforms in f32 with the driver's sin/cos and the CPU
+    // reference in f64, so a few edge pixels change triangle (exactly compared here). The
+    // deformed GPU and CPU paths are compared with a tolerance in tests/tests/deformed_render.rs.
     let only: Vec<String> = all
         .iter()
         .filter(|s| s.renderer == imsynth::cli::Renderer::Zbuffer)
+        .filter(|s| {
+            let loaded = imsynth::scene::load_scene(&s.scene, &Default::default()).unwrap();
+            !loaded.animation.is_animated()
+        })
         .map(|s| s.name.clone())
         .collect();
+    assert!(only.len() >= 10, "only {} scenes", only.len());
     let failures = scratch("cpu").join("failures");
     let opts = RunOptions {
         update: false,
