@@ -97,6 +97,21 @@ fn compare(a: &Framebuffer, b: &Framebuffer) -> (f64, f32, f64) {
     (id_diff as f64 / n as f64, max, sum / count.max(1) as f64)
 }
 
+/// Asserts that at most `id_share` of the pixels differ in object id and that, where both show
+/// the same triangle, colours agree to `1e-4` (mean `1e-6`): f32 rounding, not shading.
+fn assert_close(a: &Framebuffer, b: &Framebuffer, id_share: f64) {
+    let (ids, max, mean) = compare(a, b);
+    assert!(
+        ids <= id_share,
+        "{:.4}% of pixels differ in id",
+        ids * 100.0
+    );
+    assert!(
+        max < 1e-4 && mean < 1e-6,
+        "colour differs: max {max}, mean {mean}"
+    );
+}
+
 #[test]
 fn twisted_box_renders_like_the_directly_tessellated_twist() {
     let ctx = gpu_context();
@@ -118,16 +133,7 @@ fn twisted_box_renders_like_the_directly_tessellated_twist() {
     let direct = render(directly_twisted(&original));
     let covered = via_kernel.id.iter().filter(|&&i| i != 0).count();
     assert!(covered > 2000, "the box covers only {covered} pixels");
-    let (id_share, max, mean) = compare(&via_kernel, &direct);
-    assert!(
-        id_share < 1e-3,
-        "{:.4}% of pixels differ in id",
-        id_share * 100.0
-    );
-    assert!(
-        max < 1e-4 && mean < 1e-6,
-        "colour differs: max {max}, mean {mean}"
-    );
+    assert_close(&via_kernel, &direct, 1e-3);
 
     // The same twisted positions with the undeformed normals shade visibly differently, so the
     // comparison above does check the normals.
@@ -167,20 +173,11 @@ fn gpu_deformed_render_matches_the_cpu_reference_path() {
     }
     let gpu = zbuffer.render(&gpu_scene).expect("GPU render").framebuffer;
     let cpu = imsynth_kernel::raster::render(&cpu_scene).expect("CPU render");
-    let (id_share, max, mean) = compare(&gpu, &cpu);
     assert!(
         gpu.id.iter().filter(|&&i| i == 1).count() > 1000
             && gpu.id.iter().filter(|&&i| i == 2).count() > 1000,
         "both objects are visible"
     );
-    assert!(
-        id_share < 2e-3,
-        "{:.4}% of pixels differ in id",
-        id_share * 100.0
-    );
-    assert!(
-        max < 1e-4 && mean < 1e-6,
-        "colour differs: max {max}, mean {mean}"
-    );
+    assert_close(&gpu, &cpu, 2e-3);
     assert_no_validation_messages(&ctx);
 }

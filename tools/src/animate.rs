@@ -9,7 +9,7 @@
 use std::ops::Range;
 
 use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
-use imsynth_kernel::mesh::Mesh;
+use imsynth_kernel::mesh::{Mesh, MeshError};
 use imsynth_kernel::scene::Scene;
 use imsynth_vk::deform::{DeformStage, GpuDeformError};
 
@@ -169,9 +169,11 @@ pub fn frame_scene(
 /// The first vertex that is not finite.
 pub fn check_finite(mesh: &Mesh) -> Result<(), DeformError> {
     match mesh.positions.iter().position(|p| !p.is_finite()) {
-        Some(v) => Err(DeformError::Encoding(format!(
-            "the deformation sends vertex {v} to a point that is not finite"
-        ))),
+        Some(index) => Err(MeshError::NonFinite {
+            attribute: "deformed position",
+            index,
+        }
+        .into()),
         None => Ok(()),
     }
 }

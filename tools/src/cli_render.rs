@@ -241,6 +241,9 @@ fn check_args(args: &RenderArgs) -> Result<(), Error> {
             "--device only applies to --backend gpu".into(),
         ));
     }
+    if let Some(text) = &args.frames {
+        parse_frames(text)?;
+    }
     if args.trace.given() && args.renderer != Renderer::Raytrace {
         return Err(Error::Usage(
             "--max-depth and --no-shadows only apply to --renderer raytrace".into(),
@@ -274,6 +277,13 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     for w in &loaded.warnings {
         progress.note(&format!("warning: {w}"));
     }
+    let frames = match &args.frames {
+        Some(text) => Some(parse_frames(text)?),
+        None => None,
+    };
+    let range = frames.clone().unwrap_or(0..1);
+    // Every frame is checked against the clock before Vulkan starts or a frame is rendered.
+    loaded.animation.time(range.end - 1)?;
     let ctx = match args.backend {
         Backend::Gpu => {
             progress.stage("starting Vulkan".into());
@@ -284,13 +294,6 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
     let renderers = Renderers::new(ctx.as_ref());
     let (device, driver) = renderers.device(args.renderer, args.backend);
     progress.println(&format!("device: {device} (driver: {driver})"));
-    let frames = match &args.frames {
-        Some(text) => Some(parse_frames(text)?),
-        None => None,
-    };
-    let range = frames.clone().unwrap_or(0..1);
-    // Every frame is checked against the clock before the first is rendered.
-    loaded.animation.time(range.end - 1)?;
     let meta = ExrMetadata {
         device: device.clone(),
         driver,

@@ -367,6 +367,18 @@ pub fn run(
         ));
         let loaded = load_scene(&scene.scene, &Overrides::default())?;
         let mut warnings = loaded.warnings.clone();
+        if scene.frame >= loaded.animation.clock.frames {
+            return Err(index_error(
+                &dir.join("index.toml"),
+                format!("scene '{}'.frame", scene.name),
+                format!(
+                    "frame {} is past the {} frame(s) of '{}'",
+                    scene.frame,
+                    loaded.animation.clock.frames,
+                    scene.scene.display()
+                ),
+            ));
+        }
         let frame =
             renderers.frame_scene(&loaded.scene, &loaded.animation, scene.frame, backend)?;
         let current = renderers.render(&frame, scene.renderer, backend, &scene.trace)?;

@@ -119,11 +119,22 @@ fn deform_rejects_bad_specs_frames_and_files() {
         ("[[deform]]\nkind = \"warp\"\n", "deform[0].kind"),
         ("[[deform]]\nkind = \"ffd\"\ndivisions = [2, 2, 0]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\n", "deform[0].divisions[2]: must be in 1..=63"),
         ("[[deform]]\nkind = \"ffd\"\ndivisions = [1, 1, 1]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\nmoves = [{ index = [2, 0, 0], by = [0, 0, 1] }]\n", "deform[0].moves[0].index: [2, 0, 0] is outside the lattice"),
-        ("[[deform]]\nkind = \"twist\"\nf = { shape = \"bspline\", values = [1] }\n", "a B-spline needs an order in 2..=4"),
+        ("[[deform]]\nkind = \"twist\"\nf = { shape = \"bspline\", values = [1] }\n", "deform[0].f.values: a B-spline needs at least 2 values, got 1"),
         ("[[deform]]\nkind = \"twist\"\nf = { shape = \"sine\", slope = 2 }\n", "deform[0].f.slope: not used with shape = \"sine\""),
         ("[animation]\nframes = 0\n", "animation.frames: must be in 1..=100000"),
-        ("[[functions]]\nname = \"a\"\ninput = \"b\"\nfunction = 1\n[[functions]]\nname = \"b\"\ninput = \"a\"\nfunction = 2\n[[deform]]\nkind = \"twist\"\nf = \"a\"\n", "time function 0 depends on itself"),
-        ("[[deform]]\nkind = \"pinch\"\nzmin = 1\nzmax = 0\nf = 2\n", "deform"),
+        ("[[functions]]\nname = \"a\"\ninput = \"b\"\nfunction = 1\n[[functions]]\nname = \"b\"\ninput = \"a\"\nfunction = 2\n[[deform]]\nkind = \"twist\"\nf = \"a\"\n", "functions[0]: time function 'a' is on a dependency cycle"),
+        (
+            "[[deform]]\nkind = \"twist\"\nf = 1\n[[deform]]\nkind = \"pinch\"\nzmin = 1\nzmax = 0\nf = 2\n",
+            "deform[1]: at frame 0 (time 0):",
+        ),
+        (
+            "[[deform]]\nkind = \"cylindrical_ffd\"\norigin = [0, 0, 0]\ns = [1, 0, 0]\nt = [0, 1, 0]\nu = [0, 0, 1]\nradius = 2\ndivisions = [1, 4, 1]\n",
+            "deform[0].radius: only used with `base`",
+        ),
+        (
+            "[[deform]]\nkind = \"ffd\"\norigin = [0, 0, 0]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ndivisions = [1, 1, 1]\n",
+            "deform[0].min: give either origin, s, t, u or min and max, not both",
+        ),
     ];
     for (i, (text, fragment)) in cases.iter().enumerate() {
         let spec = write(&dir, &format!("spec{i}.toml"), text);
@@ -156,7 +167,11 @@ fn deform_rejects_bad_specs_frames_and_files() {
     );
     assert_fails(&run, 74, &["none.obj"]);
     let huge = write(&dir, "huge.toml", "[[deform]]\nkind = \"taper\"\nf = { shape = \"polynomial\", coefficients = [1, 1e300, 1e300] }\ng = 1\n");
-    assert_fails(&deform(&huge, &[]), 65, &["not finite"]);
+    assert_fails(
+        &deform(&huge, &[]),
+        65,
+        &["deformed position of vertex", "is not finite"],
+    );
 }
 
 #[test]
@@ -241,6 +256,27 @@ fn squash_scene_renders_a_frame_sequence_that_squashes_and_stretches() {
         "top at {top}, expected {highest}"
     );
 
+    // A bad range is a usage error before anything starts, even without a Vulkan driver.
+    let no_driver = [
+        ("VK_ICD_FILENAMES", "/nonexistent/icd.json"),
+        ("VK_DRIVER_FILES", "/nonexistent/icd.json"),
+    ];
+    for range in ["5..5", "x", "3..1"] {
+        let run = imsynth(
+            &["render", scene, "--frames", range, "--out", &s(&out)],
+            &no_driver,
+        );
+        assert_fails(&run, 2, &["--frames"]);
+    }
+    let run = imsynth(
+        &["render", scene, "--frames", "50", "--out", &s(&out)],
+        &no_driver,
+    );
+    assert_fails(
+        &run,
+        2,
+        &["frame 50 is past the master clock's 50 frame(s)"],
+    );
     let bad = imsynth(
         &["render", scene, "--frames", "48..52", "--out", &s(&out)],
         &[],

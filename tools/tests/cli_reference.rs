@@ -90,3 +90,31 @@ fn update_from_cpu_is_refused_and_missing_set_is_74() {
         &["index.toml"],
     );
 }
+
+#[test]
+fn frame_past_the_scene_clock_is_an_index_error() {
+    let dir = common::scratch("cli_reference", "frame");
+    let scene = reference_dir().join("deformations.toml");
+    let index = format!(
+        "[[scene]]\nname = \"deformations\"\nscene = '{}'\nframe = 9\n",
+        scene.display()
+    );
+    std::fs::write(dir.join("index.toml"), index).unwrap();
+    let args = [
+        "reference",
+        "--check",
+        "--dir",
+        &s(&dir),
+        "--backend",
+        "cpu",
+    ];
+    assert_fails(
+        &imsynth(&args, &[]),
+        65,
+        &[
+            "index.toml",
+            "scene 'deformations'.frame",
+            "frame 9 is past the 4 frame(s)",
+        ],
+    );
+}

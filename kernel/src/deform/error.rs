@@ -44,7 +44,9 @@ pub enum DeformError {
         count: usize,
     },
     /// Time functions depend on each other in a cycle.
-    #[error("time function {index} depends on itself")]
+    #[error(
+        "time function {index} is on a dependency cycle (its input or parameters lead back to it)"
+    )]
     FunctionCycle {
         /// A function on the cycle.
         index: usize,

@@ -20,7 +20,7 @@ use imsynth_kernel::deform::anim::{
 use imsynth_kernel::deform::cylindrical::CylindricalFfd;
 use imsynth_kernel::deform::enlt::EnltKind;
 use imsynth_kernel::deform::ffd::{Ffd, Parallelepiped};
-use imsynth_kernel::deform::{Axis, Extension, Hierarchy, Stack};
+use imsynth_kernel::deform::{Axis, DeformError, Extension, Hierarchy, Stack};
 use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 
@@ -372,6 +372,14 @@ pub struct DeformEntry {
 pub struct Names(HashMap<String, usize>);
 
 impl Names {
+    /// The name of time function `index`.
+    fn name_of(&self, index: usize) -> String {
+        self.0
+            .iter()
+            .find(|(_, &i)| i == index)
+            .map_or_else(|| format!("#{index}"), |(n, _)| n.clone())
+    }
+
     fn param(&self, field: &FieldPath, p: &ParamEntry) -> Result<Param, Invalid> {
         match p {
             ParamEntry::Value(v) if v.is_finite() => Ok(Param::Value(*v)),
@@ -464,16 +472,17 @@ impl Names {
             ShapeName::Bspline => {
                 let values = list("values", &table.values)?;
                 let order = table.order.unwrap_or(values.len().min(4));
+                if values.len() < 2 {
+                    return invalid(
+                        &field.key("values"),
+                        format!("a B-spline needs at least 2 values, got {}", values.len()),
+                    );
+                }
                 if !(2..=4).contains(&order) || order > values.len() {
                     return invalid(
-                        &field.key(if table.order.is_some() {
-                            "order"
-                        } else {
-                            "values"
-                        }),
+                        &field.key("order"),
                         format!(
-                            "a B-spline needs an order in 2..=4 and at least that many values, \
-                             got order {order} with {} values",
+                            "must be in 2..=4 and at most the number of values ({}), got {order}",
                             values.len()
                         ),
                     );
@@ -577,6 +586,54 @@ pub fn build_functions(
         })
         .collect::<Result<Vec<_>, Invalid>>()?;
     Ok((functions, names))
+}
+
+/// Resolves `stack` at every frame of `clock`, so a bad value is reported at load time: a time
+/// function that fails (or a dependency cycle) names `functions[i]`, a deformation that fails
+/// names its entry `deform[i]` (under `path`).
+///
+/// # Errors
+/// The first frame at which something does not resolve.
+pub fn check_stack(
+    stack: &Stack,
+    clock: &MasterClock,
+    path: &FieldPath,
+    functions: &FieldPath,
+    names: &Names,
+) -> Result<(), Invalid> {
+    for (frame, time) in clock.ticks() {
+        let at = |e: &dyn fmt::Display| format!("at frame {frame} (time {time}): {e}");
+        if let Err(e) = stack.time_values(time) {
+            return match e {
+                DeformError::FunctionCycle { index } => invalid(
+                    &functions.index(index),
+                    format!(
+                        "time function '{}' is on a dependency cycle (its input or \
+                         parameters lead back to it)",
+                        names.name_of(index)
+                    ),
+                ),
+                other => invalid(functions, at(&other)),
+            };
+        }
+        if stack.at(time).is_ok() {
+            continue;
+        }
+        // Find the entry that fails, alone with the same time functions.
+        for (i, entry) in stack.entries.iter().enumerate() {
+            let one = Stack {
+                functions: stack.functions.clone(),
+                entries: vec![entry.clone()],
+            };
+            if let Err(e) = one.at(time) {
+                return invalid(&path.index(i), at(&e));
+            }
+        }
+        if let Err(e) = stack.at(time) {
+            return invalid(path, at(&e));
+        }
+    }
+    Ok(())
 }
 
 /// The master clock of `[animation]` (1 frame at time 0 when absent).
@@ -859,6 +916,13 @@ fn apply_moves(
 
 fn lattice(e: &DeformEntry, path: &FieldPath) -> Result<Ffd, Invalid> {
     let d = divisions(e, path, 1)?;
+    if (e.min.is_some() || e.max.is_some()) && [e.origin, e.s, e.t, e.u].iter().any(Option::is_some)
+    {
+        return invalid(
+            &path.key("min"),
+            "give either origin, s, t, u or min and max, not both",
+        );
+    }
     let frame = match (explicit_frame(e, path)?, e.min, e.max) {
         (Some(f), None, None) => f,
         (None, Some(lo), Some(hi)) => {
@@ -867,7 +931,7 @@ fn lattice(e: &DeformEntry, path: &FieldPath) -> Result<Ffd, Invalid> {
         _ => {
             return invalid(
                 path,
-                "an FFD lattice needs either origin, s, t, u or min and max",
+                "an FFD lattice needs either origin, s, t, u or both min and max",
             )
         }
     };
@@ -885,7 +949,20 @@ fn lattice(e: &DeformEntry, path: &FieldPath) -> Result<Ffd, Invalid> {
 fn cylindrical_grid(e: &DeformEntry, path: &FieldPath) -> Result<CylindricalFfd, Invalid> {
     let d = divisions(e, path, 3)?;
     let grid = match (explicit_frame(e, path)?, e.base) {
-        (Some(f), None) => CylindricalFfd::new(f, d),
+        (Some(f), None) => {
+            let extra = [
+                ("radius", e.radius.is_some()),
+                ("height", e.height.is_some()),
+                ("up", e.up.is_some()),
+            ];
+            if let Some((name, _)) = extra.iter().find(|(_, given)| *given) {
+                return invalid(
+                    &path.key(name),
+                    "only used with `base` (the frame origin, s, t, u gives the grid's size)",
+                );
+            }
+            CylindricalFfd::new(f, d)
+        }
         (None, Some(base)) => {
             let radius = match &e.radius {
                 Some(ParamEntry::Value(r)) if *r > 0.0 && r.is_finite() => *r,
@@ -898,7 +975,13 @@ fn cylindrical_grid(e: &DeformEntry, path: &FieldPath) -> Result<CylindricalFfd,
             let up = dvec3(&path.key("up"), e.up.unwrap_or([0.0, 0.0, 1.0]))?;
             CylindricalFfd::around(dvec3(&path.key("base"), base)?, up, radius, height, d)
         }
-        _ => {
+        (Some(_), Some(_)) => {
+            return invalid(
+                &path.key("base"),
+                "give either origin, s, t, u or base, radius and height, not both",
+            )
+        }
+        (None, None) => {
             return invalid(
                 path,
                 "a cylindrical FFD needs either origin, s, t, u or base, radius and height",

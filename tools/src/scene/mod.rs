@@ -194,12 +194,13 @@ pub fn parse_spec(text: &str, file: &Path) -> Result<(Stack, MasterClock), Scene
             functions,
             entries: deform::build_entries(&f.deform, &names, &root.key("deform"))?,
         };
-        for (frame, time) in clock.ticks() {
-            stack.at(time).map_err(|e| Invalid {
-                field: root.key("deform"),
-                message: format!("at frame {frame} (time {time}): {e}"),
-            })?;
-        }
+        deform::check_stack(
+            &stack,
+            &clock,
+            &root.key("deform"),
+            &root.key("functions"),
+            &names,
+        )?;
         Ok((stack, clock))
     })
 }
@@ -367,7 +368,8 @@ fn convert(
 }
 
 /// `[animation]`, `[[functions]]` and the objects' `deform`, `parent` and `extension`; every
-/// frame's stacks are resolved once here, so a bad parameter is reported at load time.
+/// frame's stacks are resolved once here ([`deform::check_stack`]), so a bad parameter is
+/// reported at load time with the entry it is in.
 fn build_animation(f: &SceneFile, scene: &Scene) -> Result<Animation, Invalid> {
     let root = FieldPath::root();
     let clock = deform::build_clock(f.animation.as_ref(), &root.key("animation"))?;
@@ -386,7 +388,20 @@ fn build_animation(f: &SceneFile, scene: &Scene) -> Result<Animation, Invalid> {
         })
         .collect();
     let hierarchy = deform::build_hierarchy(&nodes, &functions, &names)?;
+    let unused = Stack {
+        functions,
+        entries: Vec::new(),
+    };
+    let functions_path = root.key("functions");
+    deform::check_stack(&unused, &clock, &root, &functions_path, &names)?;
+    for (i, node) in hierarchy.nodes.iter().enumerate() {
+        if !node.stack.entries.is_empty() {
+            let path = root.key("objects").index(i).key("deform");
+            deform::check_stack(&node.stack, &clock, &path, &functions_path, &names)?;
+        }
+    }
     let animation = Animation { clock, hierarchy };
+    // Each object's own stack resolves; what is left is the chain of a child and its parents.
     for (frame, time) in animation.clock.ticks() {
         animation.stacks(time).map_err(|(i, e)| Invalid {
             field: root.key("objects").index(i).key("deform"),
