@@ -78,7 +78,7 @@ const uint EXTENSION_TANGENT = 3u;
 const uint FLAG_ACTUALIZE = 1u;
 const float DEFORM_TAU = 6.28318530717958647692;
 // kernel::deform::cylindrical::AXIS_RADIUS.
-const float AXIS_RADIUS = 1e-6;
+const float AXIS_RADIUS = 1e-3;
 
 // Component i of v, and v with component i replaced: selects instead of dynamic indexing (which
 // llvmpipe turns into per-lane memory accesses). The twin indexes; the data moved is the same.

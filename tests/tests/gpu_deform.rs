@@ -530,6 +530,42 @@ fn gpu_deform_mesh_matches_the_f64_reference() {
 }
 
 #[test]
+fn cylindrical_grid_normals_on_its_axis_match_the_f64_reference() {
+    // A cylinder whose cap centres lie on the grid's axis (r = 0), the grid bent by its control
+    // list (course V.6): on the axis the Jacobian is taken at AXIS_RADIUS on the ray a = 0,
+    // which f32 must resolve as well as f64 does.
+    let ctx = gpu_context();
+    let mesh = cylinder(DVec3::ZERO, 0.5, 1.0, 5, 24).expect("valid cylinder");
+    let grid = CylindricalFfd::around(DVec3::new(0.0, -0.5, 0.0), DVec3::Y, 0.75, 1.0, [2, 8, 4])
+        .expect("valid grid")
+        .deformed_by(&Bend::new(-0.5, 0.5, -0.5, 1.0))
+        .expect("bent grid");
+    let stack = Stack {
+        functions: vec![],
+        entries: vec![EntrySpec::new(DeformationSpec::CylindricalFfd {
+            grid,
+            control: vec![],
+        })],
+    };
+    let on_axis = mesh
+        .positions
+        .iter()
+        .filter(|p| p.x == 0.0 && p.z == 0.0)
+        .count();
+    assert!(on_axis >= 2, "the caps' centres are on the axis");
+    let (gpu, _) = deform_mesh_gpu(&ctx, &mesh, &stack, 0.0).expect("GPU deformation");
+    let cpu = deform_mesh(&mesh, &stack, 0.0).expect("CPU deformation");
+    for (i, (g, c)) in gpu.normals.iter().zip(&cpu.normals).enumerate() {
+        assert!(
+            (*g - *c).length() <= 5e-4,
+            "normal {i} at {}: {g} vs {c}",
+            mesh.positions[i]
+        );
+    }
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
 fn twisted_box_on_gpu_matches_the_closed_form_twist() {
     let ctx = gpu_context();
     let k = 1.3;
