@@ -1,9 +1,25 @@
 #version 460
-// Raster stage, large triangles (DESIGN §3.4): one workgroup per 16x16 tile. The workgroup
-// bins the large-triangle list against its tile in chunks of 256 (shared-memory compaction of
-// the triangles whose bounding box overlaps the tile), then every invocation tests its pixel
-// against the binned triangles and keeps the minimum. CPU twin: imsynth_kernel::raster::coverage.
+// Raster stage, large triangles (DESIGN §3.4): one workgroup per 16x16 tile, one invocation per
+// pixel. The workgroup bins the large-triangle list against its tile in chunks of 256; every
+// invocation then tests its pixel against the binned triangles and keeps the minimum, starting
+// from what the small-triangle pass left in the visibility buffer. CPU twin:
+// imsynth_kernel::raster::coverage (the same minimum, computed without the culling below).
+//
+// Tile culling, exact by construction (it only drops triangles that cannot win a pixel):
+// - The edge functions at the tile's four corner pixel centres (exact i64, top-left rule)
+//   classify each triangle: outside one edge at all four corners, it covers no pixel centre of
+//   the tile (edges are linear, the centres lie in the corners' hull) and is dropped; inside
+//   all three edges at all four corners, it covers every pixel of the tile ("full").
+// - The plane depth at the corners bounds the triangle's depth over the tile; the bounds are
+//   widened by the float rounding of the per-pixel depth (2e-6 of the magnitudes of its terms)
+//   and clamped like it.
+// - s_far is an upper bound of the depth every pixel of the tile ends with: the farthest depth
+//   already in the tile, lowered to the far bound of every full triangle (that triangle, or one
+//   nearer still, will be kept at every pixel). A triangle whose near bound lies beyond s_far
+//   loses every pixel (its keys' depth bits are larger) and is dropped, at binning and before
+//   the pixel loop. Depths are in [0, 1], so their float bits order like the floats.
 #extension GL_EXT_shader_atomic_int64 : require
+#extension GL_KHR_shader_subgroup_arithmetic : require
 #include "coverage.glsl"
 
 layout(local_size_x = 16, local_size_y = 16) in;
@@ -15,7 +31,54 @@ layout(std430, binding = 3) readonly buffer Large { uint large[]; };
 layout(std430, binding = 4) buffer Vis { uint64_t vis[]; };
 
 shared uint s_count;
+shared uint s_far;
 shared uint s_list[256];
+shared uint s_near[256];
+
+// Relative float rounding of the per-pixel depth z0 + b1 dz1 + b2 dz2 (a few ulps of each term).
+const float DEPTH_ROUNDING = 2e-6;
+
+// Whether t covers no pixel centre of the tile, whether it covers all of them, and the bounds
+// of its clamped depth over the tile.
+void classify(SetupTri t, ivec2 tile_min, out bool none, out bool full, out float near, out float far) {
+    int64_t x0 = int64_t(t.x[0]), x1 = int64_t(t.x[1]), x2 = int64_t(t.x[2]);
+    int64_t y0 = int64_t(t.y[0]), y1 = int64_t(t.y[1]), y2 = int64_t(t.y[2]);
+    int64_t b12 = top_left_bias(x2 - x1, y2 - y1);
+    int64_t b20 = top_left_bias(x0 - x2, y0 - y2);
+    int64_t b01 = top_left_bias(x1 - x0, y1 - y0);
+    bool out12 = true, out20 = true, out01 = true;
+    full = true;
+    near = 1.0;
+    far = 0.0;
+    float slack = 0.0;
+    for (int c = 0; c < 4; ++c) {
+        ivec2 pix = tile_min + ivec2((c & 1) * 15, (c >> 1) * 15);
+        int64_t sx = int64_t(pix.x) * int64_t(SUBPIXEL) + int64_t(SUBPIXEL / 2);
+        int64_t sy = int64_t(pix.y) * int64_t(SUBPIXEL) + int64_t(SUBPIXEL / 2);
+        int64_t e12 = edge_fn(x1, y1, x2, y2, sx, sy) + b12;
+        int64_t e20 = edge_fn(x2, y2, x0, y0, sx, sy);
+        int64_t e01 = edge_fn(x0, y0, x1, y1, sx, sy);
+        out12 = out12 && e12 < 0L;
+        out20 = out20 && e20 + b20 < 0L;
+        out01 = out01 && e01 + b01 < 0L;
+        full = full && e12 >= 0L && e20 + b20 >= 0L && e01 + b01 >= 0L;
+        float w1 = float(e20) * t.inv_area * t.dz1;
+        float w2 = float(e01) * t.inv_area * t.dz2;
+        float z = t.z0 + w1 + w2;
+        near = min(near, z);
+        far = max(far, z);
+        slack = max(slack, abs(t.z0) + abs(w1) + abs(w2));
+    }
+    none = out12 || out20 || out01;
+    near = clamp(near - 2.0 * DEPTH_ROUNDING * slack, 0.0, 1.0);
+    far = clamp(far + 2.0 * DEPTH_ROUNDING * slack, 0.0, 1.0);
+    if (isnan(near) || isnan(far)) {
+        // No bound: never dropped for depth, never lowers s_far.
+        near = 0.0;
+        far = 1.0;
+        full = false;
+    }
+}
 
 void main() {
     ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
@@ -24,7 +87,20 @@ void main() {
     ivec2 tile_max = tile_min + ivec2(15);
     uint n = counters[COUNTER_LARGE];
     uint local = gl_LocalInvocationIndex;
-    uint64_t best = VIS_CLEAR;
+    uint p = uint(pix.y) * frame.width + uint(pix.x);
+    uint64_t before = inside ? vis[p] : 0UL;
+    uint64_t best = inside ? before : VIS_CLEAR;
+
+    if (local == 0u) {
+        s_far = 0u;
+    }
+    barrier();
+    uint farthest = subgroupMax(uint(before >> 32));
+    if (subgroupElect()) {
+        atomicMax(s_far, farthest);
+    }
+    barrier();
+
     for (uint base = 0u; base < n; base += 256u) {
         if (local == 0u) {
             s_count = 0u;
@@ -35,14 +111,30 @@ void main() {
             uint idx = large[k];
             SetupTri t = setup[idx];
             if (t.bbox[0] <= tile_max.x && t.bbox[2] >= tile_min.x && t.bbox[1] <= tile_max.y && t.bbox[3] >= tile_min.y) {
-                uint slot = atomicAdd(s_count, 1u);
-                s_list[slot] = idx;
+                bool none;
+                bool full;
+                float near;
+                float far;
+                classify(t, tile_min, none, full, near, far);
+                uint near_bits = floatBitsToUint(near);
+                if (!none && near_bits <= s_far) {
+                    uint slot = atomicAdd(s_count, 1u);
+                    s_list[slot] = idx;
+                    s_near[slot] = near_bits;
+                }
+                if (!none && full) {
+                    atomicMin(s_far, floatBitsToUint(far));
+                }
             }
         }
         barrier();
         uint m = s_count;
+        uint bound = s_far;
         if (inside) {
             for (uint j = 0u; j < m; ++j) {
+                if (s_near[j] > bound) {
+                    continue;
+                }
                 SetupTri t = setup[s_list[j]];
                 if (pix.x >= t.bbox[0] && pix.x <= t.bbox[2] && pix.y >= t.bbox[1] && pix.y <= t.bbox[3]) {
                     best = min(best, cover(t, pix.x, pix.y));
@@ -51,10 +143,7 @@ void main() {
         }
         barrier();
     }
-    if (inside && best != VIS_CLEAR) {
-        uint p = uint(pix.y) * frame.width + uint(pix.x);
-        if (best < vis[p]) {
-            atomicMin(vis[p], best);
-        }
+    if (inside && best < before) {
+        atomicMin(vis[p], best);
     }
 }
