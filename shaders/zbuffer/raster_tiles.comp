@@ -13,9 +13,9 @@
 // - The plane depth at the corners bounds the triangle's depth over the tile; the bounds are
 //   widened by the float rounding of the per-pixel depth (2e-6 of the magnitudes of its terms)
 //   and clamped like it.
-// - s_far is an upper bound of the depth every pixel of the tile ends with: the farthest depth
-//   already in the tile, lowered to the far bound of every full triangle (that triangle, or one
-//   nearer still, will be kept at every pixel). A triangle whose near bound lies beyond s_far
+// - s_far is an upper bound of the depth every pixel of the tile ends with: the far bound of
+//   every full triangle (that triangle, or one nearer still, will be kept at every pixel) and
+//   the farthest depth already in the tile, whichever is nearer. A triangle whose near bound lies beyond s_far
 //   loses every pixel (its keys' depth bits are larger) and is dropped, at binning and before
 //   the pixel loop. Depths are in [0, 1], so their float bits order like the floats.
 #extension GL_EXT_shader_atomic_int64 : require
@@ -32,6 +32,7 @@ layout(std430, binding = 4) buffer Vis { uint64_t vis[]; };
 
 shared uint s_count;
 shared uint s_far;
+shared uint s_stored;
 shared uint s_list[256];
 shared uint s_near[256];
 
@@ -88,19 +89,15 @@ void main() {
     uint n = counters[COUNTER_LARGE];
     uint local = gl_LocalInvocationIndex;
     uint p = uint(pix.y) * frame.width + uint(pix.x);
-    uint64_t before = inside ? vis[p] : 0UL;
-    uint64_t best = inside ? before : VIS_CLEAR;
+    // The tile's stored depths are read once, when the first triangle is binned to it (most
+    // tiles of a scene of small triangles get none).
+    bool loaded = false;
+    uint64_t before = VIS_CLEAR;
+    uint64_t best = VIS_CLEAR;
 
     if (local == 0u) {
-        s_far = 0u;
+        s_far = 0xffffffffu;
     }
-    barrier();
-    uint farthest = subgroupMax(uint(before >> 32));
-    if (subgroupElect()) {
-        atomicMax(s_far, farthest);
-    }
-    barrier();
-
     for (uint base = 0u; base < n; base += 256u) {
         if (local == 0u) {
             s_count = 0u;
@@ -129,6 +126,25 @@ void main() {
         }
         barrier();
         uint m = s_count;
+        if (m > 0u && !loaded) {
+            // m is shared: the whole workgroup takes this branch together.
+            loaded = true;
+            before = inside ? vis[p] : 0UL;
+            best = inside ? before : VIS_CLEAR;
+            if (local == 0u) {
+                s_stored = 0u;
+            }
+            barrier();
+            uint farthest = subgroupMax(uint(before >> 32));
+            if (subgroupElect()) {
+                atomicMax(s_stored, farthest);
+            }
+            barrier();
+            if (local == 0u) {
+                atomicMin(s_far, s_stored);
+            }
+            barrier();
+        }
         uint bound = s_far;
         if (inside) {
             for (uint j = 0u; j < m; ++j) {
@@ -143,7 +159,7 @@ void main() {
         }
         barrier();
     }
-    if (inside && best < before) {
+    if (loaded && inside && best < before) {
         atomicMin(vis[p], best);
     }
 }

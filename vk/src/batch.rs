@@ -62,6 +62,28 @@ const COMPUTE_RW: (vk::PipelineStageFlags, vk::AccessFlags) = (
     ),
 );
 
+/// Later compute dispatches, and the indirect arguments of later dispatches.
+const COMPUTE_RW_INDIRECT: (vk::PipelineStageFlags, vk::AccessFlags) = (
+    vk::PipelineStageFlags::from_raw(
+        vk::PipelineStageFlags::COMPUTE_SHADER.as_raw()
+            | vk::PipelineStageFlags::DRAW_INDIRECT.as_raw(),
+    ),
+    vk::AccessFlags::from_raw(
+        vk::AccessFlags::SHADER_READ.as_raw()
+            | vk::AccessFlags::SHADER_WRITE.as_raw()
+            | vk::AccessFlags::INDIRECT_COMMAND_READ.as_raw(),
+    ),
+);
+
+/// The workgroup counts of a dispatch.
+#[derive(Clone, Copy)]
+enum Groups {
+    /// Given.
+    Direct([u32; 3]),
+    /// Read from a buffer, at most the counts given.
+    Indirect(vk::Buffer, [u32; 3]),
+}
+
 impl<'c> Batch<'c> {
     /// Starts recording a batch named `name`.
     ///
@@ -159,6 +181,47 @@ impl<'c> Batch<'c> {
         groups: [u32; 3],
         label: &str,
     ) -> Result<()> {
+        self.record(pipeline, buffers, push, Groups::Direct(groups), label)
+    }
+
+    /// As [`Batch::dispatch`], with the workgroup counts read by the device from the first 12
+    /// bytes of `args` (three `u32`, written by an earlier dispatch of the batch; the buffer
+    /// needs `INDIRECT_BUFFER` usage). `at_most` is the largest count the arguments may hold,
+    /// checked against the device limits here.
+    ///
+    /// # Errors
+    /// As [`Batch::dispatch`]; an `args` buffer shorter than 12 bytes.
+    pub fn dispatch_indirect(
+        &mut self,
+        pipeline: &ComputePipeline<'_>,
+        buffers: &[&Buffer<'_>],
+        args: &Buffer<'_>,
+        at_most: [u32; 3],
+        label: &str,
+    ) -> Result<()> {
+        if args.size() < 12 {
+            return Err(VkError::BufferUse {
+                name: label.into(),
+                reason: format!("indirect arguments '{}' shorter than 12 bytes", args.name()),
+            });
+        }
+        self.record(
+            pipeline,
+            buffers,
+            &[],
+            Groups::Indirect(args.handle(), at_most),
+            label,
+        )
+    }
+
+    fn record(
+        &mut self,
+        pipeline: &ComputePipeline<'_>,
+        buffers: &[&Buffer<'_>],
+        push: &[u8],
+        groups: Groups,
+        label: &str,
+    ) -> Result<()> {
         let ctx = self.ctx;
         let misuse = |reason: String| VkError::BufferUse {
             name: label.into(),
@@ -185,7 +248,10 @@ impl<'c> Batch<'c> {
                 self.name
             )));
         }
-        ctx.check_dispatch(label, groups)?;
+        let most = match groups {
+            Groups::Direct(g) | Groups::Indirect(_, g) => g,
+        };
+        ctx.check_dispatch(label, most)?;
         for b in buffers {
             ctx.check_storage_range(
                 &format!("binding of buffer '{}' in {label}", b.name()),
@@ -247,8 +313,12 @@ impl<'c> Batch<'c> {
                 self.query_pool,
                 query,
             );
-            if groups.iter().all(|&g| g > 0) {
-                device.cmd_dispatch(self.cmd, groups[0], groups[1], groups[2]);
+            match groups {
+                Groups::Direct(g) if g.iter().all(|&n| n > 0) => {
+                    device.cmd_dispatch(self.cmd, g[0], g[1], g[2]);
+                }
+                Groups::Direct(_) => {}
+                Groups::Indirect(args, _) => device.cmd_dispatch_indirect(self.cmd, args, 0),
             }
             device.cmd_write_timestamp(
                 self.cmd,
@@ -258,7 +328,7 @@ impl<'c> Batch<'c> {
             );
         }
         ctx.end_label(self.cmd);
-        barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW);
+        barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW_INDIRECT);
         self.labels.push(label.into());
         Ok(())
     }

@@ -8,6 +8,8 @@ pub const ZBUFFER_CLIP: &[u8] = spirv!("zbuffer_clip");
 pub const ZBUFFER_SETUP: &[u8] = spirv!("zbuffer_setup");
 /// `shaders/zbuffer/raster_small.comp`: one invocation per small triangle.
 pub const ZBUFFER_RASTER_SMALL: &[u8] = spirv!("zbuffer_raster_small");
+/// `shaders/zbuffer/tile_args.comp`: the tile pass's indirect workgroup counts.
+pub const ZBUFFER_TILE_ARGS: &[u8] = spirv!("zbuffer_tile_args");
 /// `shaders/zbuffer/raster_tiles.comp`: 16x16 tiles for large triangles.
 pub const ZBUFFER_RASTER_TILES: &[u8] = spirv!("zbuffer_raster_tiles");
 /// `shaders/zbuffer/resolve.comp`: shading and output.

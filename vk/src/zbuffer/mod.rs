@@ -45,6 +45,7 @@ pub struct ZBuffer<'c> {
     clip: ComputePipeline<'c>,
     setup: ComputePipeline<'c>,
     raster_small: ComputePipeline<'c>,
+    tile_args: ComputePipeline<'c>,
     raster_tiles: ComputePipeline<'c>,
     resolve: ComputePipeline<'c>,
     keep: bool,
@@ -106,6 +107,7 @@ impl<'c> ZBuffer<'c> {
                 4,
                 0,
             )?,
+            tile_args: ComputePipeline::new(ctx, "zbuffer.tile_args", s::ZBUFFER_TILE_ARGS, 3, 0)?,
             raster_tiles: ComputePipeline::new(
                 ctx,
                 "zbuffer.raster_tiles",
@@ -178,6 +180,13 @@ impl<'c> ZBuffer<'c> {
         let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
         let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
         let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
+        let tile_args = Buffer::with_usage(
+            ctx,
+            "zbuffer.tile_args",
+            12,
+            MemoryLocation::GpuOnly,
+            ash::vk::BufferUsageFlags::INDIRECT_BUFFER,
+        )?;
         let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
         let out = Outputs::new(ctx, "zbuffer", pixels)?;
 
@@ -214,11 +223,18 @@ impl<'c> ZBuffer<'c> {
             [sub_groups, 1, 1],
             "zbuffer.raster_small",
         )?;
-        let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
         batch.dispatch(
+            &self.tile_args,
+            &[&inputs.frame, &counters, &tile_args],
+            &[],
+            [1, 1, 1],
+            "zbuffer.tile_args",
+        )?;
+        let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
+        batch.dispatch_indirect(
             &self.raster_tiles,
             &[&inputs.frame, &counters, &setup, &large, &vis],
-            &[],
+            &tile_args,
             tiles,
             "zbuffer.raster_tiles",
         )?;
