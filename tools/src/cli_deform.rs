@@ -1,17 +1,21 @@
 //! `imsynth deform IN.obj --spec FILE.toml --out OUT.obj`: deformations outside rendering.
 //! The spec is a scene file's deformation part (`deform = [...]`, `[[functions]]`,
 //! `[animation]`); the mesh is deformed at `--frame` on the GPU kernel or by the CPU reference
-//! (positions, and normals by Barr's rule) and written atomically.
+//! (positions, and normals by Barr's rule) and written atomically, with the input's vertex
+//! order and structure ([`crate::obj_deform`]).
 
 use std::time::Instant;
 
+use imsynth_kernel::mesh::Mesh;
 use imsynth_vk::deform::{DeformStage, GpuDeformError};
 
 use crate::animate::check_finite;
+use crate::atomic::write_bytes_atomically;
 use crate::cli::{Backend, DeformArgs};
 use crate::cli_render::{check_validation, gpu_context, Progress};
 use crate::error::{Error, FileError};
-use crate::obj::{load_obj, write_obj};
+use crate::obj::{load_obj, parse_obj};
+use crate::obj_deform::deform_obj_text;
 use crate::scene::load_spec;
 
 /// Device name printed for the CPU reference.
@@ -44,48 +48,57 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     };
     let resolved = stack.at(time).map_err(named)?;
     progress.stage(format!("reading {}", args.input.display()));
-    let import = load_obj(&args.input)?;
-    for w in &import.warnings {
+    for w in &load_obj(&args.input)?.warnings {
         progress.note(&format!("warning: {w}"));
     }
-    let started = Instant::now();
-    let (mesh, device) = match args.backend {
-        Backend::Cpu => {
-            progress.stage("deforming on the CPU reference".into());
-            let mesh = resolved.deform_mesh(&import.mesh).map_err(named)?;
-            (mesh, CPU_DEFORM_DEVICE.to_string())
-        }
+    let bytes = std::fs::read(&args.input).map_err(FileError::on("read", &args.input))?;
+    let text = String::from_utf8_lossy(&bytes);
+    let ctx = match args.backend {
         Backend::Gpu => {
             progress.stage("starting Vulkan".into());
-            let ctx = gpu_context(args.device.as_deref())?;
-            progress.stage(format!("deforming on {}", ctx.info().name));
-            let stage = DeformStage::new(&ctx)?;
-            let (mut meshes, _) =
-                stage
-                    .deform_meshes(&[(&import.mesh, &resolved)])
-                    .map_err(|e| match e {
-                        GpuDeformError::Deform(d) => named(d),
-                        GpuDeformError::Vk(v) => Error::Vk(v),
-                    })?;
-            check_validation(&ctx, &progress)?;
-            let mesh = meshes
-                .pop()
-                .ok_or_else(|| Error::Internal("no mesh came back from the GPU".into()))?;
-            (mesh, ctx.info().name.clone())
+            Some(gpu_context(args.device.as_deref())?)
         }
+        Backend::Cpu => None,
     };
+    let stage = ctx.as_ref().map(DeformStage::new).transpose()?;
+    let device = ctx
+        .as_ref()
+        .map_or(CPU_DEFORM_DEVICE.to_string(), |c| c.info().name.clone());
+    progress.stage(format!("deforming on {device}"));
+    let started = Instant::now();
+    let apply = |points: &Mesh| -> Result<Mesh, Error> {
+        let mesh = match &stage {
+            None => resolved.deform_mesh(points).map_err(named)?,
+            Some(stage) => stage
+                .deform_meshes(&[(points, &resolved)])
+                .map_err(|e| match e {
+                    GpuDeformError::Deform(d) => named(d),
+                    GpuDeformError::Vk(v) => Error::Vk(v),
+                })?
+                .0
+                .pop()
+                .ok_or_else(|| Error::Internal("no mesh came back from the GPU".into()))?,
+        };
+        check_finite(&mesh).map_err(named)?;
+        Ok(mesh)
+    };
+    let origin = args.input.display().to_string();
+    let (out_text, vertices) = deform_obj_text(&text, &origin, apply)?;
     let elapsed = started.elapsed();
-    check_finite(&mesh).map_err(named)?;
+    if let Some(ctx) = &ctx {
+        check_validation(ctx, &progress)?;
+    }
+    parse_obj(&out_text, &args.out.display().to_string())
+        .map_err(|e| Error::Internal(format!("the deformed OBJ does not parse back: {e}")))?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
     }
     progress.stage(format!("writing {}", args.out.display()));
-    write_obj(&mesh, &args.out)?;
+    write_bytes_atomically(&args.out, out_text.as_bytes())?;
     drop(progress);
     println!(
-        "deformed {} vertices with {} deformation(s) at frame {} (time {time}) on {device} in \
-         {:.1} ms",
-        mesh.positions.len(),
+        "deformed {vertices} vertices with {} deformation(s) at frame {} (time {time}) on \
+         {device} in {:.1} ms",
         resolved.steps().len(),
         args.frame,
         elapsed.as_secs_f64() * 1e3

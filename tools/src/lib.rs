@@ -21,6 +21,7 @@ pub mod error;
 pub mod exr_io;
 pub mod image_io;
 pub mod obj;
+pub mod obj_deform;
 pub mod profile_report;
 pub mod reference;
 pub mod scene;

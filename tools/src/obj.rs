@@ -302,7 +302,10 @@ fn check_line<'a>(
 /// The values of a `v` (`x y z`, `x y z w` divided by `w`, or `x y z r g b`), `vt` (`u v`,
 /// more ignored) or `vn` (`x y z`, more ignored) line, as `tobj` reads them; `None` if `tobj`
 /// rejects the line.
-fn element_values(slot: usize, words: &mut std::str::SplitWhitespace) -> Option<Vec<f32>> {
+pub(crate) fn element_values(
+    slot: usize,
+    words: &mut std::str::SplitWhitespace,
+) -> Option<Vec<f32>> {
     let n = [3, 2, 3][slot];
     let mut values = words
         .by_ref()

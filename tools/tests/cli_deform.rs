@@ -475,3 +475,179 @@ deform = [
     let p = grid.points()[grid.index(2, 0, 1).expect("in range")];
     assert!((p - DVec3::new(2.3, 0.0, 1.0)).length() < 1e-12, "{p}");
 }
+
+/// An OBJ whose vertex order is not the order of first use, with an unused vertex, a `w`
+/// coordinate, a quad, relative indices, uvs, groups, and a normal shared by corners at
+/// several positions.
+const ORDERED_OBJ: &str = "\
+# kept as it is
+o thing
+v 0.5 0.5 0.5
+v -0.5 -0.5 -0.5
+v 0.5 -0.5 -0.5
+v 1.0 1.0 -1.0 2.0
+v -0.5 0.5 -0.5
+v 9 9 9
+vt 0 0
+vt 1 0
+vt 1 1
+vn 0 0 -1
+vn 0 0 1
+g back
+f 5/1/1 4/2/1 3/3/1 2/1/1
+g front
+usemtl red
+f -4/1/-1 -3/2/-1 1/3/2
+";
+
+#[test]
+fn deform_keeps_the_obj_vertex_order_and_structure() {
+    let dir = scratch("order");
+    let input = write(&dir, "in.obj", ORDERED_OBJ);
+    let spec = write(&dir, "spec.toml", SPEC);
+    let (stack, _) = parse_spec(SPEC, Path::new("spec.toml")).expect("valid spec");
+    let resolved = stack.at(0.0).expect("resolves");
+    let points = [
+        [0.5, 0.5, 0.5],
+        [-0.5, -0.5, -0.5],
+        [0.5, -0.5, -0.5],
+        [0.5, 0.5, -0.5],
+        [-0.5, 0.5, -0.5],
+        [9.0, 9.0, 9.0],
+    ]
+    .map(|p: [f64; 3]| DVec3::from_array(p));
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(format!("{backend}.obj"));
+        let run = imsynth(
+            &[
+                "deform",
+                &input,
+                "--spec",
+                &spec,
+                "--out",
+                &s(&out),
+                "--backend",
+                backend,
+            ],
+            &[("IMSYNTH_VALIDATION", "1")],
+        );
+        assert_code(&run, 0);
+        assert!(run.stdout.contains("deformed 6 vertices"), "{}", run.stdout);
+        let text = std::fs::read_to_string(&out).expect("written");
+        let lines: Vec<&str> = text.lines().collect();
+        let v: Vec<Vec<f64>> = lines
+            .iter()
+            .filter(|l| l.starts_with("v "))
+            .map(|l| {
+                l.split_whitespace()
+                    .skip(1)
+                    .map(|w| w.parse().unwrap())
+                    .collect()
+            })
+            .collect();
+        assert_eq!(v.len(), 6, "{backend}: every v line kept");
+        for (got, p) in v.iter().zip(&points) {
+            let e = expected(p.as_vec3()).as_dvec3();
+            let q = DVec3::new(got[0], got[1], got[2]);
+            assert!(
+                (q - e).length() < 1e-5,
+                "{backend}: {p} -> {q}, expected {e}"
+            );
+        }
+        for kept in [
+            "# kept as it is",
+            "o thing",
+            "g back",
+            "g front",
+            "usemtl red",
+            "vt 1 1",
+        ] {
+            assert!(lines.contains(&kept), "{backend}: '{kept}' lost");
+        }
+        let normals: Vec<DVec3> = lines
+            .iter()
+            .filter(|l| l.starts_with("vn "))
+            .map(|l| {
+                let c: Vec<f64> = l
+                    .split_whitespace()
+                    .skip(1)
+                    .map(|w| w.parse().unwrap())
+                    .collect();
+                DVec3::new(c[0], c[1], c[2])
+            })
+            .collect();
+        // Seven distinct (position, normal) corners: four of the quad, three of the triangle.
+        assert_eq!(normals.len(), 7, "{backend}: {normals:?}");
+        let faces: Vec<&str> = lines
+            .iter()
+            .copied()
+            .filter(|l| l.starts_with("f "))
+            .collect();
+        assert_eq!(faces.len(), 2);
+        let n_back = DVec3::new(0.0, 0.0, -1.0);
+        let n_front = DVec3::new(0.0, 0.0, 1.0);
+        let corners = [
+            (
+                faces[0],
+                vec![(4, n_back), (3, n_back), (2, n_back), (1, n_back)],
+            ),
+            (faces[1], vec![(2, n_front), (3, n_front), (0, n_front)]),
+        ];
+        for (face, expect) in corners.iter() {
+            let tokens: Vec<&str> = face.split_whitespace().skip(1).collect();
+            assert_eq!(tokens.len(), expect.len(), "{face}");
+            for (token, (v, n)) in tokens.iter().zip(expect) {
+                let parts: Vec<&str> = token.split('/').collect();
+                let k: usize = parts[2].parse().expect("absolute normal index");
+                let want = resolved.normal(points[*v], *n).normalize();
+                let got = normals[k - 1];
+                assert!(
+                    (got - want).length() < 1e-4,
+                    "{backend} {face} {token}: {got} vs {want}"
+                );
+            }
+        }
+        // Positions and uvs of the faces are referenced as in the input.
+        assert!(
+            faces[0].starts_with("f 5/1/") && faces[1].starts_with("f -4/1/"),
+            "{faces:?}"
+        );
+    }
+    // Vertex colours (on every vertex, as tobj requires) stay after the deformed point; a
+    // file without normals gets none.
+    let coloured = write(
+        &dir,
+        "rgb.obj",
+        "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0.5 0 0 1\nf 1 2 3\n",
+    );
+    let out = dir.join("rgb_out.obj");
+    let run = imsynth(
+        &[
+            "deform",
+            &coloured,
+            "--spec",
+            &spec,
+            "--out",
+            &s(&out),
+            "--backend",
+            "cpu",
+        ],
+        &[],
+    );
+    assert_code(&run, 0);
+    let text = std::fs::read_to_string(&out).expect("written");
+    let last = text
+        .lines()
+        .filter(|l| l.starts_with("v "))
+        .nth(2)
+        .expect("third vertex");
+    let words: Vec<&str> = last.split_whitespace().collect();
+    assert_eq!(&words[4..], ["0", "0", "1"], "{last}");
+    let got: Vec<f32> = words[1..4].iter().map(|w| w.parse().unwrap()).collect();
+    let e = expected(Vec3::new(0.0, 1.0, 0.5));
+    assert!(
+        (Vec3::from_slice(&got) - e).length() < 1e-6,
+        "{last} vs {e}"
+    );
+    assert!(!text.contains("vn ") && text.contains("f 1 2 3"), "{text}");
+}
