@@ -83,6 +83,8 @@ struct SetupTri {
 // Counters written by the clip and setup stages.
 const uint COUNTER_SUBS = 0u;
 const uint COUNTER_LARGE = 1u;
+// Triangles the clip stage's fast pass leaves to the slow pass.
+const uint COUNTER_SLOW_CLIP = 2u;
 
 const uint64_t VIS_CLEAR = 0xffffffffffffffffUL;
 

@@ -13,6 +13,11 @@ use imsynth_kernel::raster::prepare::{prepare, Prepared};
 use imsynth_kernel::scene::Scene;
 use vertex::VertexStage;
 
+/// `counters` slots (`shaders/common/zbuffer.glsl`): large triangles, triangles left to the
+/// clip stage's slow pass.
+const COUNTER_LARGE: u32 = 1;
+const COUNTER_SLOW_CLIP: u32 = 2;
+
 /// Workgroup size of the per-triangle stages.
 const TRIANGLE_GROUP: u32 = 64;
 /// Tile side of the large-triangle pass.
@@ -43,9 +48,10 @@ pub struct ZBuffer<'c> {
     ctx: &'c Context,
     vertex: VertexStage<'c>,
     clip: ComputePipeline<'c>,
+    clip_slow: ComputePipeline<'c>,
+    dispatch_args: ComputePipeline<'c>,
     setup: ComputePipeline<'c>,
     raster_small: ComputePipeline<'c>,
-    tile_args: ComputePipeline<'c>,
     raster_tiles: ComputePipeline<'c>,
     resolve: ComputePipeline<'c>,
     keep: bool,
@@ -98,7 +104,15 @@ impl<'c> ZBuffer<'c> {
         Ok(Self {
             ctx,
             vertex: VertexStage::new(ctx)?,
-            clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 5, 0)?,
+            clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 6, 0)?,
+            clip_slow: ComputePipeline::new(ctx, "zbuffer.clip_slow", s::ZBUFFER_CLIP_SLOW, 6, 0)?,
+            dispatch_args: ComputePipeline::new(
+                ctx,
+                "zbuffer.dispatch_args",
+                s::ZBUFFER_DISPATCH_ARGS,
+                2,
+                16,
+            )?,
             setup: ComputePipeline::new(ctx, "zbuffer.setup", s::ZBUFFER_SETUP, 5, 0)?,
             raster_small: ComputePipeline::new(
                 ctx,
@@ -107,7 +121,6 @@ impl<'c> ZBuffer<'c> {
                 4,
                 0,
             )?,
-            tile_args: ComputePipeline::new(ctx, "zbuffer.tile_args", s::ZBUFFER_TILE_ARGS, 3, 0)?,
             raster_tiles: ComputePipeline::new(
                 ctx,
                 "zbuffer.raster_tiles",
@@ -146,6 +159,27 @@ impl<'c> ZBuffer<'c> {
         }
     }
 
+    /// Records `dispatch_args.comp`, labelled with the name of `args`: `args` gets the
+    /// workgroup counts for counter `counter` of `counters`, `ceil(count / 64)` in a row when
+    /// `tiles` is zero, else `tiles` when the count is not zero.
+    fn indirect_args(
+        &self,
+        batch: &mut Batch<'_>,
+        counters: &Buffer<'_>,
+        args: &Buffer<'_>,
+        counter: u32,
+        tiles: [u32; 2],
+    ) -> Result<()> {
+        let push = [counter, TRIANGLE_GROUP, tiles[0], tiles[1]];
+        batch.dispatch(
+            &self.dispatch_args,
+            &[counters, args],
+            bytemuck::cast_slice(&push),
+            [1, 1, 1],
+            args.name(),
+        )
+    }
+
     fn render_prepared(&self, p: &Prepared, frame: &FrameParams) -> Result<Rendered> {
         let ctx = self.ctx;
         let pixels = u64::from(frame.width) * u64::from(frame.height);
@@ -158,6 +192,10 @@ impl<'c> ZBuffer<'c> {
             ("colour output (16 bytes per pixel)", pixels * 16),
             ("normal and depth output (16 bytes per pixel)", pixels * 16),
             ("clip-space vertices (16 bytes per vertex)", verts * 16),
+            (
+                "triangles to clip (4 bytes per triangle)",
+                u64::from(frame.triangle_count) * 4,
+            ),
             ("sub-triangles (64 bytes each)", cap * 64),
             ("vertex positions", p.positions.len() as u64 * 4),
             (
@@ -180,13 +218,22 @@ impl<'c> ZBuffer<'c> {
         let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
         let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
         let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
-        let tile_args = Buffer::with_usage(
+        let slow = Buffer::new(
             ctx,
-            "zbuffer.tile_args",
-            12,
+            "zbuffer.slow_clip",
+            u64::from(frame.triangle_count) * 4,
             MemoryLocation::GpuOnly,
-            ash::vk::BufferUsageFlags::INDIRECT_BUFFER,
         )?;
+        let args = |name| {
+            Buffer::with_usage(
+                ctx,
+                name,
+                12,
+                MemoryLocation::GpuOnly,
+                ash::vk::BufferUsageFlags::INDIRECT_BUFFER,
+            )
+        };
+        let (clip_args, tile_args) = (args("zbuffer.clip_args")?, args("zbuffer.tile_args")?);
         let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
         let out = Outputs::new(ctx, "zbuffer", pixels)?;
 
@@ -201,12 +248,28 @@ impl<'c> ZBuffer<'c> {
             frame.vertex_count,
         )?;
         let tri_groups = frame.triangle_count.div_ceil(TRIANGLE_GROUP);
+        let clip_bindings = [
+            &inputs.frame,
+            &clip,
+            &inputs.indices,
+            &subs,
+            &counters,
+            &slow,
+        ];
         batch.dispatch(
             &self.clip,
-            &[&inputs.frame, &clip, &inputs.indices, &subs, &counters],
+            &clip_bindings,
             &[],
             [tri_groups, 1, 1],
             "zbuffer.clip",
+        )?;
+        self.indirect_args(&mut batch, &counters, &clip_args, COUNTER_SLOW_CLIP, [0, 0])?;
+        batch.dispatch_indirect(
+            &self.clip_slow,
+            &clip_bindings,
+            &clip_args,
+            [tri_groups, 1, 1],
+            "zbuffer.clip_slow",
         )?;
         let sub_groups = frame.sub_capacity.div_ceil(TRIANGLE_GROUP);
         batch.dispatch(
@@ -223,14 +286,14 @@ impl<'c> ZBuffer<'c> {
             [sub_groups, 1, 1],
             "zbuffer.raster_small",
         )?;
-        batch.dispatch(
-            &self.tile_args,
-            &[&inputs.frame, &counters, &tile_args],
-            &[],
-            [1, 1, 1],
-            "zbuffer.tile_args",
-        )?;
         let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
+        self.indirect_args(
+            &mut batch,
+            &counters,
+            &tile_args,
+            COUNTER_LARGE,
+            [tiles[0], tiles[1]],
+        )?;
         batch.dispatch_indirect(
             &self.raster_tiles,
             &[&inputs.frame, &counters, &setup, &large, &vis],
