@@ -1,7 +1,8 @@
-// Shared by the two clip passes (DESIGN §3.2): plane distances, the sub-triangle slots and
-// their output. CPU twin: imsynth_kernel::raster::clip (same plane order, same intersection
-// formula). Declares the buffers at bindings 0 (frame), 1 (clip-space vertices), 2 (indices),
-// 3 (sub-triangles), 4 (counters) and 5 (the triangles left to the slow pass).
+// Shared by the two clip passes (DESIGN §3.2): plane distances and the reservation of setup
+// slots. CPU twin: imsynth_kernel::raster::clip (same plane order, same intersection formula).
+// Declares the buffers at bindings 0 (frame), 1 (clip-space vertices), 2 (indices) and
+// 3 (counters); each pass declares binding 4 (the triangles left to the slow pass), and
+// setup.glsl bindings 5 and 6.
 #ifndef IMSYNTH_CLIP_GLSL
 #define IMSYNTH_CLIP_GLSL
 
@@ -12,8 +13,7 @@
 layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
 layout(std430, binding = 1) readonly buffer Clip { vec4 clip[]; };
 layout(std430, binding = 2) readonly buffer Indices { uint indices[]; };
-layout(std430, binding = 3) writeonly buffer Subs { SubTri subs[]; };
-layout(std430, binding = 4) buffer Counters { uint counters[]; };
+layout(std430, binding = 3) buffer Counters { uint counters[]; };
 
 float plane_distance(vec4 v, int plane, float guard) {
     precise float d;
@@ -38,20 +38,6 @@ uint reserve(uint counter, uint n) {
         first = atomicAdd(counters[counter], total);
     }
     return subgroupBroadcastFirst(first) + offset;
-}
-
-void emit(uint slot, vec4 a, vec4 b, vec4 c, uint tri) {
-    if (slot < frame.sub_capacity) {
-        SubTri s;
-        s.v[0] = a;
-        s.v[1] = b;
-        s.v[2] = c;
-        s.tri = tri;
-        s.pad0 = 0u;
-        s.pad1 = 0u;
-        s.pad2 = 0u;
-        subs[slot] = s;
-    }
 }
 
 #endif

@@ -1,14 +1,17 @@
 #version 460
-// Clip stage, fast pass (DESIGN §3.2): one invocation per triangle. A triangle outside one
-// plane of the view volume is dropped; one inside the guard band on every plane is passed on
-// as it is; the others (few in most scenes) are listed for `clip_slow.comp`, which clips them.
-// The split keeps the Sutherland-Hodgman arrays out of this shader: on llvmpipe their mere
-// presence cost about 40% of the pass. CPU twin: imsynth_kernel::raster::clip.
+// Clip and setup stages, fast pass (DESIGN §3.2, §3.3): one invocation per triangle. A
+// triangle outside one plane of the view volume is dropped; one inside the guard band on every
+// plane is set up at once; the others (few in most scenes) are listed for `clip_slow.comp`,
+// which clips and sets them up. The split keeps the Sutherland-Hodgman arrays out of this
+// shader (on llvmpipe their mere presence cost about 40% of the pass), and setting up here
+// saves writing and reading back a 64-byte sub-triangle per triangle. CPU twin:
+// imsynth_kernel::raster::clip then imsynth_kernel::raster::setup.
 #include "clip.glsl"
+#include "setup.glsl"
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 5) writeonly buffer Slow { uint slow[]; };
+layout(std430, binding = 4) writeonly buffer Slow { uint slow[]; };
 
 void main() {
     uint t = gl_GlobalInvocationID.x;
@@ -30,6 +33,6 @@ void main() {
     if (needs) {
         slow[reserve(COUNTER_SLOW_CLIP, 1u)] = t;
     } else {
-        emit(reserve(COUNTER_SUBS, 1u), v[0], v[1], v[2], t);
+        setup_triangle(reserve(COUNTER_SUBS, 1u), v, t);
     }
 }

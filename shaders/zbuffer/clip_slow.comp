@@ -1,13 +1,15 @@
 #version 460
-// Clip stage, slow pass (DESIGN §3.2): homogeneous Sutherland-Hodgman clipping, against the
-// near and far planes and the guard band, of the triangles the fast pass listed, then a fan of
-// sub-triangles. Launched indirectly with one invocation per listed triangle. CPU twin:
-// imsynth_kernel::raster::clip (same plane order, same intersection formula).
+// Clip and setup stages, slow pass (DESIGN §3.2, §3.3): homogeneous Sutherland-Hodgman
+// clipping, against the near and far planes and the guard band, of the triangles the fast pass
+// listed, then a fan of sub-triangles, each set up. Launched indirectly with one invocation per
+// listed triangle. CPU twin: imsynth_kernel::raster::clip (same plane order, same intersection
+// formula) then imsynth_kernel::raster::setup.
 #include "clip.glsl"
+#include "setup.glsl"
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 5) readonly buffer Slow { uint slow[]; };
+layout(std430, binding = 4) readonly buffer Slow { uint slow[]; };
 
 const int MAX_POLYGON = 9;
 
@@ -54,6 +56,7 @@ void main() {
     }
     uint first = reserve(COUNTER_SUBS, uint(n - 2));
     for (int j = 1; j < n - 1; ++j) {
-        emit(first + uint(j - 1), poly[0], poly[j], poly[j + 1], t);
+        vec4 fan[3] = vec4[3](poly[0], poly[j], poly[j + 1]);
+        setup_triangle(first + uint(j - 1), fan, t);
     }
 }

@@ -2,14 +2,13 @@
 
 /// `shaders/zbuffer/vertex.comp`: object space to clip space.
 pub const ZBUFFER_VERTEX: &[u8] = spirv!("zbuffer_vertex");
-/// `shaders/zbuffer/clip.comp`: frustum culling; lists the triangles that need clipping.
+/// `shaders/zbuffer/clip.comp`: frustum culling and setup; lists the triangles that need
+/// clipping.
 pub const ZBUFFER_CLIP: &[u8] = spirv!("zbuffer_clip");
-/// `shaders/zbuffer/clip_slow.comp`: homogeneous clipping of the listed triangles.
+/// `shaders/zbuffer/clip_slow.comp`: homogeneous clipping and setup of the listed triangles.
 pub const ZBUFFER_CLIP_SLOW: &[u8] = spirv!("zbuffer_clip_slow");
 /// `shaders/zbuffer/dispatch_args.comp`: indirect workgroup counts from a counter.
 pub const ZBUFFER_DISPATCH_ARGS: &[u8] = spirv!("zbuffer_dispatch_args");
-/// `shaders/zbuffer/setup.comp`: fixed-point triangle setup.
-pub const ZBUFFER_SETUP: &[u8] = spirv!("zbuffer_setup");
 /// `shaders/zbuffer/raster_small.comp`: one invocation per small triangle.
 pub const ZBUFFER_RASTER_SMALL: &[u8] = spirv!("zbuffer_raster_small");
 /// `shaders/zbuffer/raster_tiles.comp`: 16x16 tiles for large triangles.

@@ -1,4 +1,5 @@
-//! Setup stage (DESIGN §3.3), CPU twin of `shaders/zbuffer/setup.comp`: perspective division,
+//! Setup stage (DESIGN §3.3), CPU twin of `shaders/common/setup.glsl` (run by both clip passes
+//! on the GPU): perspective division,
 //! viewport mapping, snapping to 24.8 fixed point (8 sub-pixel bits), the signed area, face
 //! culling, orientation normalised to `area > 0`, the pixel bounding box and the depth plane.
 

@@ -1,4 +1,4 @@
-//! The compute z-buffer on the GPU (DESIGN §3): vertex, clip, setup, raster (small triangles
+//! The compute z-buffer on the GPU (DESIGN §3): vertex, clip with setup, raster (small triangles
 //! and 16x16 tiles) and resolve, each its own labelled, timed dispatch. Every stage mirrors a
 //! module of `imsynth_kernel::raster`, and the visibility buffer is bit-identical to the CPU
 //! reference's.
@@ -50,7 +50,6 @@ pub struct ZBuffer<'c> {
     clip: ComputePipeline<'c>,
     clip_slow: ComputePipeline<'c>,
     dispatch_args: ComputePipeline<'c>,
-    setup: ComputePipeline<'c>,
     raster_small: ComputePipeline<'c>,
     raster_tiles: ComputePipeline<'c>,
     resolve: ComputePipeline<'c>,
@@ -104,8 +103,8 @@ impl<'c> ZBuffer<'c> {
         Ok(Self {
             ctx,
             vertex: VertexStage::new(ctx)?,
-            clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 6, 0)?,
-            clip_slow: ComputePipeline::new(ctx, "zbuffer.clip_slow", s::ZBUFFER_CLIP_SLOW, 6, 0)?,
+            clip: ComputePipeline::new(ctx, "zbuffer.clip", s::ZBUFFER_CLIP, 7, 0)?,
+            clip_slow: ComputePipeline::new(ctx, "zbuffer.clip_slow", s::ZBUFFER_CLIP_SLOW, 7, 0)?,
             dispatch_args: ComputePipeline::new(
                 ctx,
                 "zbuffer.dispatch_args",
@@ -113,7 +112,6 @@ impl<'c> ZBuffer<'c> {
                 2,
                 16,
             )?,
-            setup: ComputePipeline::new(ctx, "zbuffer.setup", s::ZBUFFER_SETUP, 5, 0)?,
             raster_small: ComputePipeline::new(
                 ctx,
                 "zbuffer.raster_small",
@@ -196,7 +194,7 @@ impl<'c> ZBuffer<'c> {
                 "triangles to clip (4 bytes per triangle)",
                 u64::from(frame.triangle_count) * 4,
             ),
-            ("sub-triangles (64 bytes each)", cap * 64),
+            ("set-up triangles (64 bytes each)", cap * 64),
             ("vertex positions", p.positions.len() as u64 * 4),
             (
                 "triangle data (32 bytes per triangle)",
@@ -214,7 +212,6 @@ impl<'c> ZBuffer<'c> {
             MemoryLocation::GpuOnly
         };
         let clip = Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?;
-        let subs = Buffer::new(ctx, "zbuffer.subs", cap * 64, MemoryLocation::GpuOnly)?;
         let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
         let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
         let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
@@ -252,9 +249,10 @@ impl<'c> ZBuffer<'c> {
             &inputs.frame,
             &clip,
             &inputs.indices,
-            &subs,
             &counters,
             &slow,
+            &setup,
+            &large,
         ];
         batch.dispatch(
             &self.clip,
@@ -272,13 +270,6 @@ impl<'c> ZBuffer<'c> {
             "zbuffer.clip_slow",
         )?;
         let sub_groups = frame.sub_capacity.div_ceil(TRIANGLE_GROUP);
-        batch.dispatch(
-            &self.setup,
-            &[&inputs.frame, &subs, &counters, &setup, &large],
-            &[],
-            [sub_groups, 1, 1],
-            "zbuffer.setup",
-        )?;
         batch.dispatch(
             &self.raster_small,
             &[&inputs.frame, &counters, &setup, &vis],

@@ -1,14 +1,13 @@
-#version 460
-// Setup stage (DESIGN §3.3). CPU twin: imsynth_kernel::raster::setup.
-#include "zbuffer.glsl"
+// Triangle setup (DESIGN §3.3), run by both clip passes on every triangle they pass on:
+// perspective division, 24.8 fixed point, i64 signed area, culling, pixel bounding box, depth
+// plane, small or large. CPU twin: imsynth_kernel::raster::setup. Include after clip.glsl
+// (it uses `frame` and `counters`); declares the setup records (binding 5) and the list of
+// large triangles (binding 6).
+#ifndef IMSYNTH_SETUP_GLSL
+#define IMSYNTH_SETUP_GLSL
 
-layout(local_size_x = 64) in;
-
-layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
-layout(std430, binding = 1) readonly buffer Subs { SubTri subs[]; };
-layout(std430, binding = 2) buffer Counters { uint counters[]; };
-layout(std430, binding = 3) writeonly buffer Setup { SetupTri setup[]; };
-layout(std430, binding = 4) writeonly buffer Large { uint large[]; };
+layout(std430, binding = 5) writeonly buffer Setup { SetupTri setup[]; };
+layout(std430, binding = 6) writeonly buffer Large { uint large[]; };
 
 const int SUBPIXEL_BITS = 8;
 const int SUBPIXEL = 1 << SUBPIXEL_BITS;
@@ -19,15 +18,14 @@ int snap(float p) {
     return int(floor(s));
 }
 
-void main() {
-    uint i = gl_GlobalInvocationID.x;
-    uint count = min(counters[COUNTER_SUBS], frame.sub_capacity);
-    if (i >= count) {
+// Sets up the clip-space triangle v of scene triangle `tri` into record `slot` (dropped past
+// the capacity: the counter still counts it, and the render is repeated with room for all).
+void setup_triangle(uint slot, vec4 v[3], uint tri) {
+    if (slot >= frame.sub_capacity) {
         return;
     }
-    SubTri t = subs[i];
     SetupTri s;
-    s.tri = t.tri;
+    s.tri = tri;
     s.kind = KIND_DROPPED;
     s.bbox = int[4](0, 0, 0, 0);
     s.z0 = 0.0;
@@ -39,7 +37,7 @@ void main() {
     float z[3];
     bool ok = true;
     for (int k = 0; k < 3; ++k) {
-        vec4 c = t.v[k];
+        vec4 c = v[k];
         ok = ok && c.w > 0.0;
         precise float px = (c.x / c.w * 0.5 + 0.5) * float(frame.width);
         precise float py = (c.y / c.w * 0.5 + 0.5) * float(frame.height);
@@ -52,7 +50,7 @@ void main() {
     if (!ok || area == 0L || (frame.cull_backfaces != 0u && area > 0L)) {
         s.x = int[3](0, 0, 0);
         s.y = int[3](0, 0, 0);
-        setup[i] = s;
+        setup[slot] = s;
         return;
     }
     if (area < 0L) {
@@ -72,7 +70,7 @@ void main() {
     if (bbox[0] > bbox[2] || bbox[1] > bbox[3]) {
         s.x = int[3](0, 0, 0);
         s.y = int[3](0, 0, 0);
-        setup[i] = s;
+        setup[slot] = s;
         return;
     }
     s.bbox = bbox;
@@ -84,9 +82,11 @@ void main() {
     s.dz2 = dz2;
     s.inv_area = 1.0 / float(area);
     s.kind = small ? KIND_SMALL : KIND_LARGE;
-    setup[i] = s;
+    setup[slot] = s;
     if (!small) {
-        uint slot = atomicAdd(counters[COUNTER_LARGE], 1u);
-        large[slot] = i;
+        uint at = atomicAdd(counters[COUNTER_LARGE], 1u);
+        large[at] = slot;
     }
 }
+
+#endif
