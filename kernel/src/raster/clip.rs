@@ -1,8 +1,9 @@
-//! Clip stage (DESIGN §3.2), CPU twin of `shaders/zbuffer/clip.comp`, in f32 with the shader's
-//! operation order. A triangle wholly outside one frustum plane is culled; one with a vertex in
-//! front of the near plane, behind the far plane or outside the guard band `|x|, |y| <= G w`
-//! is clipped by Sutherland-Hodgman (course VII.5) against those six planes in homogeneous
-//! coordinates and emitted as a fan; the rest pass through unchanged.
+//! Clip stage (DESIGN §3.2), CPU twin of `shaders/zbuffer/clip.comp` and `clip_slow.comp` (the
+//! pass-through and the clipping pass on the GPU), in f32 with the shaders' operation order. A
+//! triangle wholly outside one frustum plane is culled; one with a vertex in front of the near
+//! plane, behind the far plane or outside the guard band `|x|, |y| <= G w` is clipped by
+//! Sutherland-Hodgman (course VII.5) against those six planes in homogeneous coordinates and
+//! emitted as a fan; the rest pass through unchanged.
 //!
 //! This is the f32 mirror of the shader, with a guard band and no attribute weights (the
 //! resolve stage recomputes barycentrics from the scene triangle). The general f64 clipper
