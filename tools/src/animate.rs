@@ -189,13 +189,21 @@ pub fn parse_frames(text: &str) -> Result<Range<u32>, Error> {
         ))
     };
     let num = |s: &str| s.trim().parse::<u32>().map_err(|_| bad());
+    let past = |n: u32| {
+        n.checked_add(1).ok_or_else(|| {
+            Error::Usage(format!(
+                "--frames: frame {n} is past every master clock (at most {} frames)",
+                crate::scene::deform::MAX_FRAMES
+            ))
+        })
+    };
     let range = if let Some((a, b)) = text.split_once("..=") {
-        num(a)?..num(b)?.checked_add(1).ok_or_else(bad)?
+        num(a)?..past(num(b)?)?
     } else if let Some((a, b)) = text.split_once("..") {
         num(a)?..num(b)?
     } else {
         let n = num(text)?;
-        n..n.checked_add(1).ok_or_else(bad)?
+        n..past(n)?
     };
     if range.is_empty() {
         return Err(Error::Usage(format!("--frames '{text}' is an empty range")));

@@ -38,13 +38,45 @@ fn temp_path(target: &Path) -> PathBuf {
     target.with_file_name(format!(".{name}.{}.{n}.tmp", std::process::id()))
 }
 
+/// The file a write to `path` replaces: `path` itself, or for a symbolic link the file it points
+/// to (so the link stays a link), which must be a regular file if it exists: a device, a FIFO
+/// or a folder is refused rather than replaced.
+fn target_of(path: &Path) -> Result<PathBuf, FileError> {
+    let mut target = path.to_path_buf();
+    // Follow a bounded chain of links (a loop is refused by the metadata call below).
+    for _ in 0..32 {
+        match fs::symlink_metadata(&target) {
+            Ok(m) if m.file_type().is_symlink() => {
+                let link = fs::read_link(&target).map_err(FileError::on("read the link", path))?;
+                target = match target.parent() {
+                    Some(dir) if link.is_relative() => dir.join(link),
+                    _ => link,
+                };
+            }
+            _ => break,
+        }
+    }
+    match fs::metadata(&target) {
+        Ok(m) if !m.is_file() => Err(FileError::on("write", path)(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file (a folder, device or FIFO is not replaced)",
+        ))),
+        Ok(_) => Ok(target),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(target),
+        Err(e) => Err(FileError::on("write", path)(e)),
+    }
+}
+
 /// Writes `path` atomically: `write` fills a buffered temporary file next to `path`, which is
-/// then flushed, synced to disk and renamed to `path`.
+/// then flushed, synced to disk and renamed to `path`. A symbolic link is written through (the
+/// file it points to is replaced, the link kept); an existing `path` that is not a regular
+/// file (a device, a FIFO, a folder) is refused.
 ///
 /// # Errors
-/// `write`'s error, or a [`FileError`] (converted into `E`) when the temporary file cannot be
-/// created, flushed, synced or renamed (e.g. the folder is missing or read-only, or `path` is a
-/// folder). In every error case no temporary file remains and `path` is unchanged.
+/// `write`'s error, or a [`FileError`] (converted into `E`) when `path` is not a regular file
+/// or the temporary file cannot be created, flushed, synced or renamed (e.g. the folder is
+/// missing or read-only). In every error case no temporary file remains and `path` is
+/// unchanged.
 pub fn write_atomically<T, E>(
     path: &Path,
     write: impl FnOnce(&mut BufWriter<File>) -> Result<T, E>,
@@ -52,6 +84,8 @@ pub fn write_atomically<T, E>(
 where
     E: From<FileError>,
 {
+    let target = target_of(path)?;
+    let path = target.as_path();
     let mut temp = TempFile {
         path: temp_path(path),
         armed: true,
@@ -105,6 +139,42 @@ mod tests {
     }
 
     #[test]
+    fn atomic_write_goes_through_links_and_refuses_special_files() {
+        let dir = scratch("special");
+        let real = dir.join("real.obj");
+        fs::write(&real, b"old").unwrap();
+        let link = dir.join("link.obj");
+        std::os::unix::fs::symlink("real.obj", &link).unwrap();
+        write_bytes_atomically(&link, b"new").unwrap();
+        assert!(fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink());
+        assert_eq!(fs::read(&real).unwrap(), b"new");
+        let dangling = dir.join("dangling.obj");
+        std::os::unix::fs::symlink("made.obj", &dangling).unwrap();
+        write_bytes_atomically(&dangling, b"made").unwrap();
+        assert_eq!(fs::read(dir.join("made.obj")).unwrap(), b"made");
+        let fifo = dir.join("fifo");
+        let status = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap();
+        assert!(status.success(), "mkfifo");
+        let err = write_bytes_atomically(&fifo, b"x").unwrap_err();
+        assert!(err.to_string().contains("not a regular file"), "{err}");
+        assert!(
+            !fs::metadata(&fifo).unwrap().is_file(),
+            "the FIFO was replaced"
+        );
+        let folder = dir.join("folder");
+        fs::create_dir(&folder).unwrap();
+        assert!(write_bytes_atomically(&folder, b"x").is_err());
+        assert!(fs::metadata(&folder).unwrap().is_dir());
+        fs::remove_dir_all(dir).unwrap();
+    }
+
+    #[test]
     fn atomic_write_replaces_target_and_leaves_no_temp() {
         let dir = scratch("replace");
         let target = dir.join("a.bin");
@@ -145,12 +215,18 @@ mod tests {
     }
 
     #[test]
-    fn atomic_write_onto_a_folder_fails_and_removes_temp() {
+    fn atomic_write_that_fails_at_rename_removes_temp() {
+        // A folder appears at the target while the data is written (another process, say): the
+        // final rename fails and the temporary file goes.
         let dir = scratch("onto-folder");
         let target = dir.join("sub");
-        fs::create_dir(&target).unwrap();
-        fs::write(target.join("keep"), b"x").unwrap();
-        assert!(write_bytes_atomically(&target, b"new").is_err());
+        let e = write_atomically(&target, |w| {
+            fs::create_dir(&target).unwrap();
+            fs::write(target.join("keep"), b"x").unwrap();
+            w.write_all(b"new").map_err(FileError::on("write", &target))
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("rename"), "{e}");
         assert_eq!(entries(&dir), ["sub"]);
         fs::remove_dir_all(dir).unwrap();
     }

@@ -48,9 +48,9 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     };
     let resolved = stack.at(time).map_err(named)?;
     progress.stage(format!("reading {}", args.input.display()));
-    for w in &load_obj(&args.input)?.warnings {
-        progress.note(&format!("warning: {w}"));
-    }
+    // Read for its checks only: the output keeps the input's own structure, so the importer's
+    // notes (normals computed, uvs filled in) do not apply.
+    load_obj(&args.input)?;
     let bytes = std::fs::read(&args.input).map_err(FileError::on("read", &args.input))?;
     let text = String::from_utf8_lossy(&bytes);
     let ctx = match args.backend {
@@ -83,7 +83,15 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
         Ok(mesh)
     };
     let origin = args.input.display().to_string();
-    let (out_text, vertices) = deform_obj_text(&text, &origin, apply)?;
+    let deformed = deform_obj_text(&text, &origin, apply)?;
+    if deformed.repaired_normals > 0 {
+        progress.note(&format!(
+            "warning: {} corner normals had no direction (singular Jacobian): set from the \
+             deformed faces",
+            deformed.repaired_normals
+        ));
+    }
+    let (out_text, vertices) = (deformed.text, deformed.vertices);
     let elapsed = started.elapsed();
     if let Some(ctx) = &ctx {
         check_validation(ctx, &progress)?;

@@ -135,6 +135,10 @@ fn deform_rejects_bad_specs_frames_and_files() {
             "[[deform]]\nkind = \"ffd\"\norigin = [0, 0, 0]\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ndivisions = [1, 1, 1]\n",
             "deform[0].min: give either origin, s, t, u or min and max, not both",
         ),
+        (
+            "[[deform]]\nkind = \"ffd\"\nmin = [0, 0, 1]\nmax = [1, 1, 0]\ndivisions = [1, 1, 1]\n",
+            "deform[0].max: must be greater than min on every axis",
+        ),
     ];
     for (i, (text, fragment)) in cases.iter().enumerate() {
         let spec = write(&dir, &format!("spec{i}.toml"), text);
@@ -650,4 +654,127 @@ fn deform_keeps_the_obj_vertex_order_and_structure() {
         "{last} vs {e}"
     );
     assert!(!text.contains("vn ") && text.contains("f 1 2 3"), "{text}");
+}
+
+#[test]
+fn singular_jacobians_get_normals_from_the_deformed_faces() {
+    // A bend towards -y with radius 1/2 folds the face y = -0.5 onto the centre of curvature,
+    // where det J = 1 - k y = 0 and Barr's rule gives no direction.
+    let dir = scratch("singular");
+    let cube = dir.join("cube.obj");
+    assert_code(
+        &imsynth(
+            &[
+                "mesh",
+                "subdivided_cube",
+                "npx=6",
+                "npy=6",
+                "npz=6",
+                "--out",
+                &s(&cube),
+            ],
+            &[],
+        ),
+        0,
+    );
+    let spec = write(
+        &dir,
+        "bend.toml",
+        "[[deform]]\nkind = \"bend\"\nselection = \"x\"\napplication = \"y\"\nymin = -0.4\nymax = 0.2\nk = -2.0\n",
+    );
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(format!("{backend}.obj"));
+        let run = imsynth(
+            &[
+                "deform",
+                &s(&cube),
+                "--spec",
+                &spec,
+                "--out",
+                &s(&out),
+                "--backend",
+                backend,
+            ],
+            &[("IMSYNTH_VALIDATION", "1")],
+        );
+        assert_code(&run, 0);
+        assert!(
+            run.stderr.contains("corner normals had no direction"),
+            "{}",
+            run.stderr
+        );
+        let text = std::fs::read_to_string(&out).expect("written");
+        for line in text.lines().filter(|l| l.starts_with("vn ")) {
+            let n: Vec<f32> = line
+                .split_whitespace()
+                .skip(1)
+                .map(|w| w.parse().unwrap())
+                .collect();
+            let len = Vec3::from_slice(&n).length();
+            assert!((len - 1.0).abs() < 1e-5, "{backend}: {line}");
+        }
+    }
+}
+
+#[test]
+fn undisplaced_lattices_leave_the_mesh_unchanged() {
+    // Both lattice kinds, with and without an (identity) control list, every form of frame:
+    // an undisplaced lattice is the identity (course V.4, V.5), the control points on a
+    // cylindrical grid's axis included.
+    let dir = scratch("identity");
+    let cube = dir.join("cube.obj");
+    assert_code(
+        &imsynth(
+            &[
+                "mesh",
+                "subdivided_cube",
+                "npx=5",
+                "npy=5",
+                "npz=5",
+                "--out",
+                &s(&cube),
+            ],
+            &[],
+        ),
+        0,
+    );
+    let specs = [
+        "kind = \"cylindrical_ffd\"\norigin = [0, 0, -0.6]\ns = [0.4, 0, 0]\nt = [0, 0.4, 0]\nu = [0, 0, 0.4]\ndivisions = [2, 8, 3]\n",
+        "kind = \"cylindrical_ffd\"\nbase = [0, 0, -0.6]\nradius = 0.9\nheight = 1.2\ndivisions = [2, 6, 2]\ncontrol = [{ kind = \"twist\", f = 0 }]\n",
+        "kind = \"ffd\"\nmin = [-0.6, -0.6, -0.6]\nmax = [0.6, 0.6, 0.6]\ndivisions = [3, 2, 4]\ncontrol = [{ kind = \"taper\", f = 1, g = 1 }]\n",
+    ];
+    let before = load_obj(&cube).expect("cube").mesh;
+    for (i, body) in specs.iter().enumerate() {
+        let spec = write(
+            &dir,
+            &format!("spec{i}.toml"),
+            &format!("[[deform]]\n{body}"),
+        );
+        for backend in ["cpu", "gpu"] {
+            let out = dir.join(format!("{i}_{backend}.obj"));
+            let run = imsynth(
+                &[
+                    "deform",
+                    &s(&cube),
+                    "--spec",
+                    &spec,
+                    "--out",
+                    &s(&out),
+                    "--backend",
+                    backend,
+                ],
+                &[],
+            );
+            assert_code(&run, 0);
+            let after = load_obj(&out).expect("deformed").mesh;
+            // f64 rounded once to f32 on the CPU; the f32 polar round trip on the GPU.
+            let tolerance = if backend == "cpu" { 2e-7 } else { 1e-5 };
+            for (p, q) in before.positions.iter().zip(&after.positions) {
+                assert!(
+                    (*p - *q).length() < tolerance,
+                    "spec {i} {backend}: {p} -> {q}"
+                );
+            }
+        }
+    }
 }

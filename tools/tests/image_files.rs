@@ -208,12 +208,13 @@ fn exr_write_into_missing_folder_fails_and_leaves_nothing() {
 }
 
 #[test]
-fn exr_write_that_fails_at_rename_removes_its_temporary_file() {
-    // The target is a folder: the data is written to the temporary file, then the rename fails.
+fn exr_write_onto_a_folder_is_refused_and_leaves_nothing() {
+    // The target is a folder: refused before anything is written (a folder, device or FIFO is
+    // never replaced; the rename-failure path is tested in `imsynth::atomic`).
     let dir = scratch("onto-folder");
     std::fs::create_dir(dir.join("a.exr")).unwrap();
     let e = write_exr(&dir.join("a.exr"), &framebuffer(8, 8, &[5, 6]), &meta()).unwrap_err();
-    assert!(e.to_string().contains("rename"), "{e}");
+    assert!(e.to_string().contains("not a regular file"), "{e}");
     assert_eq!(entries(&dir), ["a.exr"]);
     assert!(entries(&dir.join("a.exr")).is_empty());
 }

@@ -599,8 +599,15 @@ fn resolve(
                 },
             },
         }),
+        // Without a control list the lattice is used as given (no round trip through the world).
+        DeformationSpec::Ffd { lattice, control } if control.is_empty() => {
+            Deformation::Ffd(lattice.clone())
+        }
         DeformationSpec::Ffd { lattice, control } => {
             Deformation::Ffd(lattice.deformed_by(&control_stack(control)?)?)
+        }
+        DeformationSpec::CylindricalFfd { grid, control } if control.is_empty() => {
+            Deformation::CylindricalFfd(grid.clone())
         }
         DeformationSpec::CylindricalFfd { grid, control } => {
             Deformation::CylindricalFfd(grid.deformed_by(&control_stack(control)?)?)

@@ -42,6 +42,10 @@ use super::Deform;
 /// `O(1e-3)` from its limit.
 pub const AXIS_RADIUS: f64 = 1e-3;
 
+/// Radius (in grid units) below which a globally deformed control point counts as on the axis
+/// ([`CylindricalFfd::deformed_by`] keeps its angle there).
+const ON_AXIS: f64 = 1e-9;
+
 /// The uniform cubic B-spline basis on one span, `w` in `[0, 1]`: the weights of control points
 /// `i - 1, i, i + 1, i + 2` for the parameter `i + w`, `((1-w)^3, 3w^3 - 6w^2 + 4,
 /// -3w^3 + 3w^2 + 3w + 1, w^3) / 6`, and their derivatives.
@@ -236,7 +240,9 @@ impl CylindricalFfd {
 
     /// Course V.6 on this grid: control points moved by the global deformation `d` in world
     /// space, read back in cylindrical coordinates with each angle unwrapped to the one
-    /// nearest its old value.
+    /// nearest its old value; a point that lands on the axis keeps its old angle, and one
+    /// given with a negative radius keeps that form (`(-r, a + m/2)`), so the identity gives
+    /// back every point.
     ///
     /// # Errors
     /// A deformed control point that is not finite.
@@ -246,8 +252,19 @@ impl CylindricalFfd {
             .points
             .iter()
             .map(|&c| {
-                let moved = self.cylindrical(d.map(self.world(c)));
-                let turn = (moved.y - c.y + 0.5 * m).rem_euclid(m) - 0.5 * m;
+                let mut moved = self.cylindrical(d.map(self.world(c)));
+                // A point given with a negative radius (moved inwards past the axis) keeps that
+                // form: (r, a) and (-r, a + m/2) are the same point.
+                if c.x < 0.0 {
+                    moved = DVec3::new(-moved.x, moved.y + 0.5 * m, moved.z);
+                }
+                // On the axis the angle is undefined (read back as 0): the point keeps its own,
+                // so the radial layer i = 0 is not collapsed onto a = 0.
+                let turn = if moved.x.abs() > ON_AXIS {
+                    (moved.y - c.y + 0.5 * m).rem_euclid(m) - 0.5 * m
+                } else {
+                    0.0
+                };
                 DVec3::new(moved.x, c.y + turn, moved.z)
             })
             .collect();

@@ -194,7 +194,7 @@ fn narrow(what: &str, v: f64) -> Result<f32, DeformError> {
         Ok(x)
     } else {
         Err(DeformError::Encoding(format!(
-            "{what} = {v} does not fit in f32"
+            "{what} = {v:e} does not fit in f32"
         )))
     }
 }

@@ -213,6 +213,17 @@ proptest! {
     }
 
     #[test]
+    fn cylindrical_grid_deformed_by_the_identity_is_unchanged(grid in cylindrical(0.3)) {
+        // Course V.6 with an identity map: every control point comes back where it was, those
+        // of the radial layer on the axis included (their angle is undefined there).
+        let identity = Twist { axis: Axis::Z, f: ControlFunction::constant(0.0) };
+        let same = grid.deformed_by(&identity).expect("finite");
+        for (a, b) in grid.points().iter().zip(same.points()) {
+            prop_assert!(close3(*a, *b, 1e-9), "{a} -> {b}");
+        }
+    }
+
+    #[test]
     fn cylindrical_grid_wraps_around_the_angle(grid in cylindrical(0.3), r in 0.0..1.0_f64, h in 0.0..1.0_f64, eps in 1e-9..1e-6_f64) {
         // Continuity across a = 0 (= m): points just before and after the seam map close.
         let [l, m, n] = grid.divisions();

@@ -926,7 +926,14 @@ fn lattice(e: &DeformEntry, path: &FieldPath) -> Result<Ffd, Invalid> {
     let frame = match (explicit_frame(e, path)?, e.min, e.max) {
         (Some(f), None, None) => f,
         (None, Some(lo), Some(hi)) => {
-            Parallelepiped::axis_aligned(dvec3(&path.key("min"), lo)?, dvec3(&path.key("max"), hi)?)
+            let (lo, hi) = (dvec3(&path.key("min"), lo)?, dvec3(&path.key("max"), hi)?);
+            if !hi.cmpgt(lo).all() {
+                return invalid(
+                    &path.key("max"),
+                    format!("must be greater than min on every axis, got min {lo} and max {hi}"),
+                );
+            }
+            Parallelepiped::axis_aligned(lo, hi)
         }
         _ => {
             return invalid(
