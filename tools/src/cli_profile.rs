@@ -8,10 +8,13 @@ use std::path::Path;
 
 use imsynth_kernel::raster::prepare::prepare;
 use imsynth_kernel::scene::Scene;
-use imsynth_vk::profile::{profile_deform, profile_raytrace, profile_zbuffer};
+use imsynth_vk::deform::GpuDeformError;
+use imsynth_vk::profile::{
+    profile_deform, profile_deform_meshes, profile_raytrace, profile_zbuffer,
+};
 use imsynth_vk::Context;
 
-use crate::animate::{frame_scene, Deformer};
+use crate::animate::{frame_scene, Animation, Deformer};
 use crate::bench_scenes::{bench_deformation, bench_scene, NAMES};
 use crate::cli::{Kernel, ProfileArgs};
 use crate::cli_render::{check_validation, gpu_context, Progress};
@@ -20,16 +23,28 @@ use crate::profile_report::{KernelReport, ProfileReport, SceneFacts, SCHEMA_VERS
 use crate::scene::{load_scene, Overrides};
 use crate::trace_json::write_trace;
 
+/// A scene to profile, with its animation (still for the built-in scenes).
+struct ProfiledScene {
+    name: String,
+    scene: Scene,
+    animation: Animation,
+}
+
 /// The scenes to profile: `scene` (a built-in name, else a scene file), or every built-in one.
-fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<(String, Scene)>, Error> {
+fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<ProfiledScene>, Error> {
+    let built_in = |name: &str, scene: Scene| ProfiledScene {
+        name: name.to_string(),
+        animation: Animation::still(scene.objects.len()),
+        scene,
+    };
     let Some(given) = scene else {
         return Ok(NAMES
             .iter()
-            .filter_map(|&n| bench_scene(n).map(|s| (n.to_string(), s)))
+            .filter_map(|&n| bench_scene(n).map(|s| built_in(n, s)))
             .collect());
     };
     if let Some(s) = bench_scene(given) {
-        return Ok(vec![(given.to_string(), s)]);
+        return Ok(vec![built_in(given, s)]);
     }
     let path = Path::new(given);
     if !path.exists() {
@@ -42,20 +57,24 @@ fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<(String, Scene
     for w in &loaded.warnings {
         progress.note(&format!("warning: {w}"));
     }
-    // An animated scene is profiled at frame 0, deformed by the CPU reference (the deformation
-    // kernel has its own `profile deform`).
-    let scene = frame_scene(&loaded.scene, &loaded.animation, 0, &Deformer::Cpu)?;
-    Ok(vec![(given.to_string(), scene)])
+    Ok(vec![ProfiledScene {
+        name: given.to_string(),
+        scene: loaded.scene,
+        animation: loaded.animation,
+    }])
 }
 
 /// Runs `kernel` on one scene.
 fn profile_one(
     ctx: &Context,
     args: &ProfileArgs,
-    name: &str,
-    scene: &Scene,
+    profiled: &ProfiledScene,
     progress: &Progress,
 ) -> Result<KernelReport, Error> {
+    let name = profiled.name.as_str();
+    // The renderers see an animated scene at frame 0, deformed by the CPU reference; the
+    // deformation kernel gets the undeformed meshes and the scene's own stacks.
+    let scene = &frame_scene(&profiled.scene, &profiled.animation, 0, &Deformer::Cpu)?;
     let facts = SceneFacts {
         name: name.to_string(),
         width: scene.width,
@@ -76,6 +95,34 @@ fn profile_one(
             let options = args.trace_options.options();
             let p = profile_raytrace(ctx, scene, &options, warmup, runs, step)?;
             KernelReport::raytrace(&facts, &p, options.max_depth)
+        }
+        Kernel::Deform if profiled.animation.is_animated() => {
+            let time = profiled.animation.time(0)?;
+            let stacks = profiled
+                .animation
+                .stacks(time)
+                .map_err(|(i, source)| Error::Deform {
+                    object: profiled.scene.objects[i].name.clone(),
+                    frame: 0,
+                    source,
+                })?;
+            let jobs: Vec<_> = profiled
+                .scene
+                .objects
+                .iter()
+                .zip(&stacks)
+                .filter_map(|(o, s)| s.as_ref().map(|s| (&o.mesh, s)))
+                .collect();
+            let triangles = jobs.iter().map(|(m, _)| m.triangles.len() as u64).sum();
+            let p = profile_deform_meshes(ctx, &jobs, warmup, runs, step).map_err(|e| match e {
+                GpuDeformError::Vk(v) => Error::Vk(v),
+                GpuDeformError::Deform(source) => Error::Deform {
+                    object: name.to_string(),
+                    frame: 0,
+                    source,
+                },
+            })?;
+            KernelReport::deform(&facts, triangles, &p)
         }
         Kernel::Deform => {
             step("flattening the scene");
@@ -117,8 +164,8 @@ pub fn profile(args: &ProfileArgs) -> Result<(), Error> {
     progress.stage("starting Vulkan".into());
     let ctx = gpu_context(args.device.as_deref())?;
     let mut profiles = Vec::with_capacity(scenes.len());
-    for (name, scene) in &scenes {
-        profiles.push(profile_one(&ctx, args, name, scene, &progress)?);
+    for profiled in &scenes {
+        profiles.push(profile_one(&ctx, args, profiled, &progress)?);
     }
     check_validation(&ctx, &progress)?;
     let report = ProfileReport {

@@ -14,12 +14,16 @@ use serde_json::Value;
 /// trace.
 fn profile(kernel: &str) -> (Value, Value) {
     let dir = common::scratch("cli_profile", kernel);
-    let scene = write(&dir, "tiny.toml", TINY);
+    profile_scene(kernel, &write(&dir, "tiny.toml", TINY), &dir)
+}
+
+/// `imsynth profile KERNEL SCENE --json --trace` (validation on): the report and the trace.
+fn profile_scene(kernel: &str, scene: &str, dir: &Path) -> (Value, Value) {
     let trace = dir.join("trace.json");
     let args = [
         "profile",
         kernel,
-        &scene,
+        scene,
         "-n",
         "2",
         "--warmup",
@@ -215,6 +219,41 @@ fn profile_deform_json_reports_vertices() {
     assert_eq!(p["throughput"][0]["count"], p["vertices"]);
     assert_eq!(p["deform"]["records"], 2);
     assert_eq!(p["deform"]["normals"], true);
+    check_trace(&trace, &report);
+}
+
+#[test]
+fn profile_deform_of_an_animated_scene_times_its_own_stacks() {
+    // tests/reference/deformations.toml: five deformed objects with 2 + 4 + 1 + 1 + 1
+    // deformations, one dispatch each (labelled by object), at frame 0.
+    let dir = common::scratch("cli_profile", "deform-scene");
+    let scene = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/reference/deformations.toml"
+    );
+    let (report, trace) = profile_scene("deform", scene, &dir);
+    let p = &report["profiles"][0];
+    assert_eq!(p["kernel"], "deform");
+    assert!(p["scene"].as_str().unwrap().ends_with("deformations.toml"));
+    assert_eq!(p["deform"]["records"], 9);
+    assert_eq!(p["throughput"][0]["count"], p["vertices"]);
+    let stages: Vec<&str> = p["stages"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["label"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        stages,
+        [
+            "deform.apply_selection[0]",
+            "deform.apply_selection[1]",
+            "deform.apply_ffd[2]",
+            "deform.apply_cylindrical[3]",
+            "deform.apply_drag[4]",
+            "total"
+        ]
+    );
     check_trace(&trace, &report);
 }
 

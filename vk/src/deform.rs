@@ -309,7 +309,8 @@ pub fn deform_mesh_gpu(
 impl DeformStage<'_> {
     /// Deforms every `(mesh, stack)` pair in one submission (one upload of all vertices, one
     /// dispatch per mesh, one read-back) and returns the deformed meshes in order with the GPU
-    /// time of each dispatch. Meshes without normals get positions only.
+    /// time of each dispatch (labelled `<pipeline>[<mesh index>]` when there are several
+    /// meshes). Meshes without normals get positions only.
     ///
     /// # Errors
     /// A bad mesh or a stack the records cannot hold (before anything is uploaded), a size
@@ -350,7 +351,8 @@ impl DeformStage<'_> {
             normal_buffer.write(bytemuck::cast_slice(&normals))?;
         }
         let mut batch = Batch::new(ctx, "deform")?;
-        for (records, vertices) in &ranges {
+        let mut dispatched = Vec::with_capacity(ranges.len());
+        for (mesh, (records, vertices)) in ranges.iter().enumerate() {
             if vertices.is_empty() || records.is_empty() {
                 continue;
             }
@@ -360,8 +362,15 @@ impl DeformStage<'_> {
                 vertices: vertices.clone(),
             };
             self.record(&mut batch, &inputs, records.clone(), &target)?;
+            dispatched.push(mesh);
         }
-        let timings = batch.submit()?;
+        let mut timings = batch.submit()?;
+        // With several meshes each dispatch is told apart by its mesh: `deform.apply_ffd[2]`.
+        if jobs.len() > 1 {
+            for (t, mesh) in timings.iter_mut().zip(dispatched) {
+                t.label = format!("{}[{mesh}]", t.label);
+            }
+        }
         let out_positions: Vec<f32> = position_buffer.read(positions.len())?;
         let out_normals: Vec<f32> = normal_buffer.read(normals.len())?;
         let meshes = jobs

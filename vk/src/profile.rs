@@ -7,13 +7,15 @@
 
 use crate::batch::DispatchTime;
 use crate::context::{Context, DeviceInfo};
-use crate::deform::DeformStage;
+use crate::deform::{DeformStage, GpuDeformError};
 use crate::driver_raster::DriverRaster;
 use crate::error::Result;
 use crate::raytrace::{RayQuery, RayTracer};
 use crate::zbuffer::ZBuffer;
 use imsynth_kernel::bvh::BvhStats;
 use imsynth_kernel::deform::gpu::GpuStack;
+use imsynth_kernel::deform::ResolvedStack;
+use imsynth_kernel::mesh::Mesh;
 use imsynth_kernel::raster::prepare::prepare;
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::trace::whitted::{camera_ray, shadow_ray};
@@ -489,6 +491,44 @@ pub fn profile_deform(
         vertices: (positions.len() / 3) as u64,
         normals: !normals.is_empty() && normals.len() == positions.len(),
         records: u64::from(records),
+        stages: stage_stats(&timed),
+        runs: timed,
+    })
+}
+
+/// Profiles the GPU deformation of every `(mesh, stack)` pair, in one submission per run
+/// ([`DeformStage::deform_meshes`]: one dispatch per mesh): a first run that checks the meshes
+/// and stacks, then `warmup` untimed and `runs` timed runs.
+///
+/// # Errors
+/// A bad mesh or stack, a limit, a timeout or a failed Vulkan call.
+pub fn profile_deform_meshes(
+    ctx: &Context,
+    jobs: &[(&Mesh, &ResolvedStack)],
+    warmup: u32,
+    runs: u32,
+    mut progress: impl FnMut(&str),
+) -> std::result::Result<DeformProfile, GpuDeformError> {
+    let stage = DeformStage::new(ctx)?;
+    stage.deform_meshes(jobs)?;
+    let (timed, ()) = timed_runs("deform", warmup, runs, &mut progress, || {
+        match stage.deform_meshes(jobs) {
+            Ok((_, times)) => Ok((times, ())),
+            Err(GpuDeformError::Vk(e)) => Err(e),
+            // The first run checked every mesh and stack.
+            Err(GpuDeformError::Deform(e)) => Err(crate::VkError::BufferUse {
+                name: "deform.apply".into(),
+                reason: e.to_string(),
+            }),
+        }
+    })?;
+    Ok(DeformProfile {
+        device: ctx.info().clone(),
+        vertices: jobs.iter().map(|(m, _)| m.positions.len() as u64).sum(),
+        normals: jobs
+            .iter()
+            .any(|(m, _)| !m.normals.is_empty() && m.normals.len() == m.positions.len()),
+        records: jobs.iter().map(|(_, s)| s.steps().len() as u64).sum(),
         stages: stage_stats(&timed),
         runs: timed,
     })
