@@ -18,6 +18,33 @@ fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch("cli_deform", name)
 }
 
+/// `imsynth deform INPUT --spec SPEC --out OUT --backend BACKEND`, with validation on (it only
+/// matters to the GPU backend).
+fn deform_checked(input: &str, spec: &str, out: &str, backend: &str) -> common::Run {
+    imsynth(
+        &[
+            "deform",
+            input,
+            "--spec",
+            spec,
+            "--out",
+            out,
+            "--backend",
+            backend,
+        ],
+        &[("IMSYNTH_VALIDATION", "1")],
+    )
+}
+
+/// Writes `imsynth mesh subdivided_cube npx=.. npy=.. npz=..` to `path`.
+fn subdivided_cube_obj(path: &Path, points: [&str; 3]) {
+    let out = s(path);
+    let mut args = vec!["mesh", "subdivided_cube"];
+    args.extend(points);
+    args.extend(["--out", &out]);
+    assert_code(&imsynth(&args, &[]), 0);
+}
+
 /// Twist `theta = 1.5 z` about z, then a translation of x by `0.25 z^2`.
 const SPEC: &str = "\
 [[deform]]
@@ -44,38 +71,12 @@ fn expected(p: Vec3) -> Vec3 {
 fn deform_writes_the_deformed_obj_on_gpu_and_cpu() {
     let dir = scratch("obj");
     let cube = dir.join("cube.obj");
-    assert_code(
-        &imsynth(
-            &[
-                "mesh",
-                "subdivided_cube",
-                "npx=4",
-                "npy=4",
-                "npz=7",
-                "--out",
-                &s(&cube),
-            ],
-            &[],
-        ),
-        0,
-    );
+    subdivided_cube_obj(&cube, ["npx=4", "npy=4", "npz=7"]);
     let spec = write(&dir, "spec.toml", SPEC);
     let input = load_obj(&cube).expect("cube OBJ").mesh;
     for backend in ["gpu", "cpu"] {
         let out = dir.join(format!("{backend}.obj"));
-        let run = imsynth(
-            &[
-                "deform",
-                &s(&cube),
-                "--spec",
-                &spec,
-                "--out",
-                &s(&out),
-                "--backend",
-                backend,
-            ],
-            &[("IMSYNTH_VALIDATION", "1")],
-        );
+        let run = deform_checked(&s(&cube), &spec, &s(&out), backend);
         assert_code(&run, 0);
         assert!(
             run.stdout.contains("2 deformation(s) at frame 0"),
@@ -156,19 +157,7 @@ fn deform_rejects_bad_specs_frames_and_files() {
         74,
         &["cannot read deformation spec"],
     );
-    let run = imsynth(
-        &[
-            "deform",
-            &s(&dir.join("none.obj")),
-            "--spec",
-            &good,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-        ],
-        &[],
-    );
+    let run = deform_checked(&s(&dir.join("none.obj")), &good, &s(&out), "cpu");
     assert_fails(&run, 74, &["none.obj"]);
     let huge = write(&dir, "huge.toml", "[[deform]]\nkind = \"taper\"\nf = { shape = \"polynomial\", coefficients = [1, 1e300, 1e300] }\ng = 1\n");
     assert_fails(
@@ -522,19 +511,7 @@ fn deform_keeps_the_obj_vertex_order_and_structure() {
     .map(|p: [f64; 3]| DVec3::from_array(p));
     for backend in ["cpu", "gpu"] {
         let out = dir.join(format!("{backend}.obj"));
-        let run = imsynth(
-            &[
-                "deform",
-                &input,
-                "--spec",
-                &spec,
-                "--out",
-                &s(&out),
-                "--backend",
-                backend,
-            ],
-            &[("IMSYNTH_VALIDATION", "1")],
-        );
+        let run = deform_checked(&input, &spec, &s(&out), backend);
         assert_code(&run, 0);
         assert!(run.stdout.contains("deformed 6 vertices"), "{}", run.stdout);
         let text = std::fs::read_to_string(&out).expect("written");
@@ -625,19 +602,7 @@ fn deform_keeps_the_obj_vertex_order_and_structure() {
         "v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0.5 0 0 1\nf 1 2 3\n",
     );
     let out = dir.join("rgb_out.obj");
-    let run = imsynth(
-        &[
-            "deform",
-            &coloured,
-            "--spec",
-            &spec,
-            "--out",
-            &s(&out),
-            "--backend",
-            "cpu",
-        ],
-        &[],
-    );
+    let run = deform_checked(&coloured, &spec, &s(&out), "cpu");
     assert_code(&run, 0);
     let text = std::fs::read_to_string(&out).expect("written");
     let last = text
@@ -662,21 +627,7 @@ fn singular_jacobians_get_normals_from_the_deformed_faces() {
     // where det J = 1 - k y = 0 and Barr's rule gives no direction.
     let dir = scratch("singular");
     let cube = dir.join("cube.obj");
-    assert_code(
-        &imsynth(
-            &[
-                "mesh",
-                "subdivided_cube",
-                "npx=6",
-                "npy=6",
-                "npz=6",
-                "--out",
-                &s(&cube),
-            ],
-            &[],
-        ),
-        0,
-    );
+    subdivided_cube_obj(&cube, ["npx=6", "npy=6", "npz=6"]);
     let spec = write(
         &dir,
         "bend.toml",
@@ -684,19 +635,7 @@ fn singular_jacobians_get_normals_from_the_deformed_faces() {
     );
     for backend in ["cpu", "gpu"] {
         let out = dir.join(format!("{backend}.obj"));
-        let run = imsynth(
-            &[
-                "deform",
-                &s(&cube),
-                "--spec",
-                &spec,
-                "--out",
-                &s(&out),
-                "--backend",
-                backend,
-            ],
-            &[("IMSYNTH_VALIDATION", "1")],
-        );
+        let run = deform_checked(&s(&cube), &spec, &s(&out), backend);
         assert_code(&run, 0);
         assert!(
             run.stderr.contains("corner normals had no direction"),
@@ -723,21 +662,7 @@ fn undisplaced_lattices_leave_the_mesh_unchanged() {
     // cylindrical grid's axis included.
     let dir = scratch("identity");
     let cube = dir.join("cube.obj");
-    assert_code(
-        &imsynth(
-            &[
-                "mesh",
-                "subdivided_cube",
-                "npx=5",
-                "npy=5",
-                "npz=5",
-                "--out",
-                &s(&cube),
-            ],
-            &[],
-        ),
-        0,
-    );
+    subdivided_cube_obj(&cube, ["npx=5", "npy=5", "npz=5"]);
     let specs = [
         "kind = \"cylindrical_ffd\"\norigin = [0, 0, -0.6]\ns = [0.4, 0, 0]\nt = [0, 0.4, 0]\nu = [0, 0, 0.4]\ndivisions = [2, 8, 3]\n",
         "kind = \"cylindrical_ffd\"\nbase = [0, 0, -0.6]\nradius = 0.9\nheight = 1.2\ndivisions = [2, 6, 2]\ncontrol = [{ kind = \"twist\", f = 0 }]\n",
@@ -752,19 +677,7 @@ fn undisplaced_lattices_leave_the_mesh_unchanged() {
         );
         for backend in ["cpu", "gpu"] {
             let out = dir.join(format!("{i}_{backend}.obj"));
-            let run = imsynth(
-                &[
-                    "deform",
-                    &s(&cube),
-                    "--spec",
-                    &spec,
-                    "--out",
-                    &s(&out),
-                    "--backend",
-                    backend,
-                ],
-                &[],
-            );
+            let run = deform_checked(&s(&cube), &spec, &s(&out), backend);
             assert_code(&run, 0);
             let after = load_obj(&out).expect("deformed").mesh;
             // f64 rounded once to f32 on the CPU; the f32 polar round trip on the GPU.
