@@ -588,9 +588,43 @@ pub fn build_functions(
     Ok((functions, names))
 }
 
-/// Resolves `stack` at every frame of `clock`, so a bad value is reported at load time: a time
-/// function that fails (or a dependency cycle) names `functions[i]`, a deformation that fails
-/// names its entry `deform[i]` (under `path`).
+/// Most resolutions of one deformation or time function spent checking a file at load time
+/// (frames times entries): a million-frame clock over a thousand deformations would otherwise
+/// take minutes before anything happens.
+pub const CHECK_BUDGET: u64 = 200_000;
+
+/// The frames at which a file's stacks are resolved when it is read: frame 0 alone without
+/// time functions (nothing then depends on the time); every frame when `work` (entries and
+/// functions resolved per frame) times the frame count is within [`CHECK_BUDGET`]; else that
+/// many frames spread evenly, the first and last included. A value that goes bad only at a
+/// frame not checked is reported when that frame is rendered (exit 65, naming the object and
+/// the frame).
+#[must_use]
+pub fn frames_to_check(clock: &MasterClock, work: usize, timed: bool) -> Vec<(u32, f64)> {
+    let n = clock.frames;
+    let count = if timed {
+        (CHECK_BUDGET / (work.max(1) as u64)).clamp(2, u64::from(n)) as u32
+    } else {
+        1
+    };
+    if count >= n {
+        return clock.ticks().collect();
+    }
+    (0..count)
+        .filter_map(|i| {
+            let frame = if count == 1 {
+                0
+            } else {
+                (u64::from(i) * u64::from(n - 1) / u64::from(count - 1)) as u32
+            };
+            clock.time(frame).map(|t| (frame, t))
+        })
+        .collect()
+}
+
+/// Resolves `stack` at the frames of [`frames_to_check`], so a bad value is reported at load
+/// time: a time function that fails (or a dependency cycle) names `functions[i]`, a
+/// deformation that fails names its entry `deform[i]` (under `path`).
 ///
 /// # Errors
 /// The first frame at which something does not resolve.
@@ -601,7 +635,8 @@ pub fn check_stack(
     functions: &FieldPath,
     names: &Names,
 ) -> Result<(), Invalid> {
-    for (frame, time) in clock.ticks() {
+    let work = stack.entries.len() + stack.functions.len();
+    for (frame, time) in frames_to_check(clock, work, !stack.functions.is_empty()) {
         let at = |e: &dyn fmt::Display| format!("at frame {frame} (time {time}): {e}");
         if let Err(e) = stack.time_values(time) {
             return match e {
@@ -1080,4 +1115,29 @@ pub fn build_hierarchy(
         }
     }
     Ok(Hierarchy { nodes: out })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn load_time_checks_stay_within_the_budget() {
+        let clock = MasterClock::new(100_000, 0.0, 1.0).expect("valid clock");
+        // Nothing depends on the time: frame 0 stands for all.
+        assert_eq!(frames_to_check(&clock, 1000, false), vec![(0, 0.0)]);
+        // 1000 resolutions a frame: 200 frames, evenly spread, the first and the last included.
+        let frames = frames_to_check(&clock, 1000, true);
+        assert_eq!(frames.len(), 200);
+        assert_eq!(frames.first(), Some(&(0, 0.0)));
+        assert_eq!(frames.last(), Some(&(99_999, 1.0)));
+        assert!(frames.windows(2).all(|w| w[0].0 < w[1].0));
+        // Within the budget every frame is checked.
+        let short = MasterClock::new(50, 0.0, 0.98).expect("valid clock");
+        assert_eq!(
+            frames_to_check(&short, 4, true),
+            short.ticks().collect::<Vec<_>>()
+        );
+        assert_eq!(frames_to_check(&clock, usize::MAX, true).len(), 2);
+    }
 }

@@ -402,7 +402,15 @@ fn build_animation(f: &SceneFile, scene: &Scene) -> Result<Animation, Invalid> {
     }
     let animation = Animation { clock, hierarchy };
     // Each object's own stack resolves; what is left is the chain of a child and its parents.
-    for (frame, time) in animation.clock.ticks() {
+    let work = animation
+        .hierarchy
+        .nodes
+        .iter()
+        .map(|n| n.stack.entries.len())
+        .sum::<usize>()
+        + f.functions.len();
+    let timed = !f.functions.is_empty();
+    for (frame, time) in deform::frames_to_check(&animation.clock, work, timed) {
         animation.stacks(time).map_err(|(i, e)| Invalid {
             field: root.key("objects").index(i).key("deform"),
             message: format!("at frame {frame} (time {time}): {e}"),
