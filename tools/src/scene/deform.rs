@@ -603,7 +603,7 @@ pub const CHECK_BUDGET: u64 = 200_000;
 pub fn frames_to_check(clock: &MasterClock, work: usize, timed: bool) -> Vec<(u32, f64)> {
     let n = clock.frames;
     let count = if timed {
-        (CHECK_BUDGET / (work.max(1) as u64)).clamp(2, u64::from(n)) as u32
+        (CHECK_BUDGET / (work.max(1) as u64)).max(2).min(u64::from(n)) as u32
     } else {
         1
     };
@@ -1139,5 +1139,9 @@ mod tests {
             short.ticks().collect::<Vec<_>>()
         );
         assert_eq!(frames_to_check(&clock, usize::MAX, true).len(), 2);
+        let single = MasterClock::new(1, 0.5, 0.5).expect("valid clock");
+        for timed in [false, true] {
+            assert_eq!(frames_to_check(&single, 1000, timed), vec![(0, 0.5)]);
+        }
     }
 }
