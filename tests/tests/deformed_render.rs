@@ -130,6 +130,18 @@ fn twisted_box_renders_like_the_directly_tessellated_twist() {
             .framebuffer
     };
     let via_kernel = render(deformed[0].clone());
+    // Same input, same output: deforming and rendering again gives the same bits.
+    let (again, _) = stage
+        .deform_meshes(&[(&original, &stack)])
+        .expect("GPU deformation");
+    assert_eq!(again[0], deformed[0], "the deformation is deterministic");
+    let second = render(again[0].clone());
+    assert!(
+        second.color == via_kernel.color
+            && second.depth == via_kernel.depth
+            && second.prim == via_kernel.prim,
+        "the deformed render is deterministic"
+    );
     let direct = render(directly_twisted(&original));
     let covered = via_kernel.id.iter().filter(|&&i| i != 0).count();
     assert!(covered > 2000, "the box covers only {covered} pixels");

@@ -603,7 +603,9 @@ pub const CHECK_BUDGET: u64 = 200_000;
 pub fn frames_to_check(clock: &MasterClock, work: usize, timed: bool) -> Vec<(u32, f64)> {
     let n = clock.frames;
     let count = if timed {
-        (CHECK_BUDGET / (work.max(1) as u64)).max(2).min(u64::from(n)) as u32
+        (CHECK_BUDGET / (work.max(1) as u64))
+            .max(2)
+            .min(u64::from(n)) as u32
     } else {
         1
     };
