@@ -1,9 +1,13 @@
 #version 460
-// Raster stage, large triangles (DESIGN §3.4): one workgroup per 16x16 tile, one invocation per
-// pixel. The workgroup bins the large-triangle list against its tile in chunks of 256; every
-// invocation then tests its pixel against the binned triangles and keeps the minimum, starting
-// from what the small-triangle pass left in the visibility buffer. CPU twin:
+// Raster stage, large triangles (DESIGN §3.4): one workgroup of 16x16 invocations per 32x32
+// tile, four pixels each (pixel (x, y), (x + 16, y), (x, y + 16), (x + 16, y + 16) of the
+// tile). The workgroup bins the large-triangle list against its tile in chunks of 256; every
+// invocation then tests its pixels against the binned triangles and keeps the minimum,
+// starting from what the small-triangle pass left in the visibility buffer. CPU twin:
 // imsynth_kernel::raster::coverage (the same minimum, computed without the culling below).
+// On llvmpipe a 32x32 tile took a third of the time of 16x16 tiles with one pixel per
+// invocation (one classification per triangle serves four times the pixels); 64x64 tiles
+// (sixteen pixels an invocation) saved about a quarter more.
 //
 // Tile culling, exact by construction (it only drops triangles that cannot win a pixel):
 // - The edge functions at the tile's four corner pixel centres (exact i64, top-left rule)
@@ -36,6 +40,11 @@ shared uint s_stored;
 shared uint s_list[256];
 shared uint s_near[256];
 
+// A workgroup's tile: TILE_SIDE^2 pixels, PER x PER of them for each of the 16x16 invocations
+// (one tile classification then serves four times as many pixels).
+const int TILE_SIDE = 32;
+const int PER = 2;
+
 // Relative float rounding of the per-pixel depth z0 + b1 dz1 + b2 dz2 (a few ulps of each term).
 const float DEPTH_ROUNDING = 2e-6;
 
@@ -53,7 +62,7 @@ void classify(SetupTri t, ivec2 tile_min, out bool none, out bool full, out floa
     far = 0.0;
     float slack = 0.0;
     for (int c = 0; c < 4; ++c) {
-        ivec2 pix = tile_min + ivec2((c & 1) * 15, (c >> 1) * 15);
+        ivec2 pix = tile_min + ivec2((c & 1) * (TILE_SIDE - 1), (c >> 1) * (TILE_SIDE - 1));
         int64_t sx = int64_t(pix.x) * int64_t(SUBPIXEL) + int64_t(SUBPIXEL / 2);
         int64_t sy = int64_t(pix.y) * int64_t(SUBPIXEL) + int64_t(SUBPIXEL / 2);
         int64_t e12 = edge_fn(x1, y1, x2, y2, sx, sy) + b12;
@@ -82,18 +91,28 @@ void classify(SetupTri t, ivec2 tile_min, out bool none, out bool full, out floa
 }
 
 void main() {
-    ivec2 pix = ivec2(gl_GlobalInvocationID.xy);
-    bool inside = pix.x < int(frame.width) && pix.y < int(frame.height);
-    ivec2 tile_min = ivec2(gl_WorkGroupID.xy) * 16;
-    ivec2 tile_max = tile_min + ivec2(15);
+    ivec2 tile_min = ivec2(gl_WorkGroupID.xy) * TILE_SIDE;
+    ivec2 tile_max = tile_min + ivec2(TILE_SIDE - 1);
     uint n = counters[COUNTER_LARGE];
     uint local = gl_LocalInvocationIndex;
-    uint p = uint(pix.y) * frame.width + uint(pix.x);
+    // This invocation's pixels: its position in the 16x16 grid, repeated every 16 pixels.
+    ivec2 pix[PER * PER];
+    bool inside[PER * PER];
+    uint p[PER * PER];
+    for (int q = 0; q < PER * PER; ++q) {
+        pix[q] = tile_min + ivec2(gl_LocalInvocationID.xy) + 16 * ivec2(q % PER, q / PER);
+        inside[q] = pix[q].x < int(frame.width) && pix[q].y < int(frame.height);
+        p[q] = uint(pix[q].y) * frame.width + uint(pix[q].x);
+    }
     // The tile's stored depths are read once, when the first triangle is binned to it (most
     // tiles of a scene of small triangles get none).
     bool loaded = false;
-    uint64_t before = VIS_CLEAR;
-    uint64_t best = VIS_CLEAR;
+    uint64_t before[PER * PER];
+    uint64_t best[PER * PER];
+    for (int q = 0; q < PER * PER; ++q) {
+        before[q] = VIS_CLEAR;
+        best[q] = VIS_CLEAR;
+    }
 
     if (local == 0u) {
         s_far = 0xffffffffu;
@@ -129,13 +148,17 @@ void main() {
         if (m > 0u && !loaded) {
             // m is shared: the whole workgroup takes this branch together.
             loaded = true;
-            before = inside ? vis[p] : 0UL;
-            best = inside ? before : VIS_CLEAR;
+            uint farthest = 0u;
+            for (int q = 0; q < PER * PER; ++q) {
+                before[q] = inside[q] ? vis[p[q]] : 0UL;
+                best[q] = inside[q] ? before[q] : VIS_CLEAR;
+                farthest = max(farthest, uint(before[q] >> 32));
+            }
             if (local == 0u) {
                 s_stored = 0u;
             }
             barrier();
-            uint farthest = subgroupMax(uint(before >> 32));
+            farthest = subgroupMax(farthest);
             if (subgroupElect()) {
                 atomicMax(s_stored, farthest);
             }
@@ -146,20 +169,22 @@ void main() {
             barrier();
         }
         uint bound = s_far;
-        if (inside) {
-            for (uint j = 0u; j < m; ++j) {
-                if (s_near[j] > bound) {
-                    continue;
-                }
-                SetupTri t = setup[s_list[j]];
-                if (pix.x >= t.bbox[0] && pix.x <= t.bbox[2] && pix.y >= t.bbox[1] && pix.y <= t.bbox[3]) {
-                    best = min(best, cover(t, pix.x, pix.y));
+        for (uint j = 0u; j < m; ++j) {
+            if (s_near[j] > bound) {
+                continue;
+            }
+            SetupTri t = setup[s_list[j]];
+            for (int q = 0; q < PER * PER; ++q) {
+                if (inside[q] && pix[q].x >= t.bbox[0] && pix[q].x <= t.bbox[2] && pix[q].y >= t.bbox[1] && pix[q].y <= t.bbox[3]) {
+                    best[q] = min(best[q], cover(t, pix[q].x, pix[q].y));
                 }
             }
         }
         barrier();
     }
-    if (loaded && inside && best < before) {
-        atomicMin(vis[p], best);
+    for (int q = 0; q < PER * PER; ++q) {
+        if (loaded && inside[q] && best[q] < before[q]) {
+            atomicMin(vis[p[q]], best[q]);
+        }
     }
 }

@@ -134,7 +134,7 @@ fn triangles_larger_than_the_screen_match() {
 }
 
 /// Large triangles stacked in depth in a shuffled order, tilted so that some interpenetrate,
-/// some cover whole 16x16 tiles and some only cross them, some sharing an edge, two coplanar
+/// some cover whole 32x32 tiles and some only cross them, some sharing an edge, two coplanar
 /// at one depth: the tile pass's culling (drop triangles that miss the tile or lie behind
 /// every pixel of it) must keep the exact minimum.
 #[test]

@@ -11,7 +11,7 @@ pub const ZBUFFER_CLIP_SLOW: &[u8] = spirv!("zbuffer_clip_slow");
 pub const ZBUFFER_DISPATCH_ARGS: &[u8] = spirv!("zbuffer_dispatch_args");
 /// `shaders/zbuffer/raster_small.comp`: one invocation per small triangle.
 pub const ZBUFFER_RASTER_SMALL: &[u8] = spirv!("zbuffer_raster_small");
-/// `shaders/zbuffer/raster_tiles.comp`: 16x16 tiles for large triangles.
+/// `shaders/zbuffer/raster_tiles.comp`: 32x32 tiles for large triangles.
 pub const ZBUFFER_RASTER_TILES: &[u8] = spirv!("zbuffer_raster_tiles");
 /// `shaders/zbuffer/resolve.comp`: shading and output.
 pub const ZBUFFER_RESOLVE: &[u8] = spirv!("zbuffer_resolve");

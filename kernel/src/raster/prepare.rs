@@ -12,7 +12,7 @@ use glam::{DMat4, DVec4, Vec3};
 pub const GUARD_PIXELS: f64 = 32768.0;
 
 /// Triangles whose pixel bounding box is narrower and lower than this are rasterized by one
-/// invocation each; larger ones go to the 16x16 tile pass.
+/// invocation each; larger ones go to the tile pass (32x32 tiles).
 pub const SMALL_TRIANGLE_EXTENT: i32 = 16;
 
 /// The flattened scene.

@@ -17,7 +17,7 @@ pub mod kind {
     pub const DROPPED: u32 = 0;
     /// Rasterized by one invocation over its bounding box.
     pub const SMALL: u32 = 1;
-    /// Rasterized by the 16x16 tile pass.
+    /// Rasterized by the tile pass.
     pub const LARGE: u32 = 2;
 }
 

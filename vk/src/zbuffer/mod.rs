@@ -1,5 +1,5 @@
 //! The compute z-buffer on the GPU (DESIGN §3): vertex, clip with setup, raster (small triangles
-//! and 16x16 tiles) and resolve, each its own labelled, timed dispatch. Every stage mirrors a
+//! and 32x32 tiles) and resolve, each its own labelled, timed dispatch. Every stage mirrors a
 //! module of `imsynth_kernel::raster`, and the visibility buffer is bit-identical to the CPU
 //! reference's.
 
@@ -21,7 +21,7 @@ const COUNTER_SLOW_CLIP: u32 = 2;
 /// Workgroup size of the per-triangle stages.
 const TRIANGLE_GROUP: u32 = 64;
 /// Tile side of the large-triangle pass.
-const TILE: u32 = 16;
+const TILE: u32 = 32;
 /// Workgroup side of the resolve pass.
 const RESOLVE_GROUP: u32 = 8;
 
