@@ -32,7 +32,7 @@ use glam::{DMat3, DVec3};
 
 use super::drag::outer;
 use super::error::DeformError;
-use super::ffd::{check_divisions, check_points, Parallelepiped};
+use super::ffd::{check_divisions, ControlLattice, Parallelepiped};
 use super::Deform;
 
 /// Radius (in grid units) at which the Jacobian is evaluated for points on the axis. The polar
@@ -91,9 +91,21 @@ fn layers(i: isize, last: usize) -> [(usize, f64); 2] {
 /// A cylindrical FFD grid (course V.5).
 #[derive(Clone, Debug, PartialEq)]
 pub struct CylindricalFfd {
-    frame: Parallelepiped,
-    divisions: [usize; 3],
-    points: Vec<DVec3>,
+    lattice: ControlLattice,
+}
+
+impl std::ops::Deref for CylindricalFfd {
+    type Target = ControlLattice;
+
+    fn deref(&self) -> &ControlLattice {
+        &self.lattice
+    }
+}
+
+impl std::ops::DerefMut for CylindricalFfd {
+    fn deref_mut(&mut self) -> &mut ControlLattice {
+        &mut self.lattice
+    }
 }
 
 impl CylindricalFfd {
@@ -122,9 +134,12 @@ impl CylindricalFfd {
             }
         }
         Ok(Self {
-            frame,
-            divisions,
-            points,
+            lattice: ControlLattice {
+                frame,
+                divisions,
+                counts: [l + 1, m, n + 1],
+                points,
+            },
         })
     }
 
@@ -158,7 +173,7 @@ impl CylindricalFfd {
         )
     }
 
-    /// A grid with given control points `(r, a, h)`, index `(i m + j) (n + 1) + k`.
+    /// A grid with given control points `(r, a, h)`, in [`ControlLattice::index`] order.
     ///
     /// # Errors
     /// As [`CylindricalFfd::new`], the wrong number of points or a point not finite.
@@ -167,54 +182,10 @@ impl CylindricalFfd {
         divisions: [usize; 3],
         points: Vec<DVec3>,
     ) -> Result<Self, DeformError> {
-        let mut grid = Self::new(frame, divisions)?;
-        if points.len() != grid.points.len() {
-            return Err(DeformError::InvalidCount {
-                what: "cylindrical FFD control points".into(),
-                requirement: format!("(l+1) m (n+1) = {}", grid.points.len()),
-                value: points.len(),
-            });
-        }
-        check_points("cylindrical FFD control point", &points)?;
-        grid.points = points;
-        Ok(grid)
-    }
-
-    /// The frame.
-    #[must_use]
-    pub fn frame(&self) -> &Parallelepiped {
-        &self.frame
-    }
-
-    /// `[l, m, n]`.
-    #[must_use]
-    pub fn divisions(&self) -> [usize; 3] {
-        self.divisions
-    }
-
-    /// The control points `(r, a, h)`, in [`CylindricalFfd::index`] order.
-    #[must_use]
-    pub fn points(&self) -> &[DVec3] {
-        &self.points
-    }
-
-    /// The index of `P_ijk`, `(i m + j) (n + 1) + k`, or `None` out of range.
-    #[must_use]
-    pub fn index(&self, i: usize, j: usize, k: usize) -> Option<usize> {
-        let [l, m, n] = self.divisions;
-        (i <= l && j < m && k <= n).then(|| (i * m + j) * (n + 1) + k)
-    }
-
-    /// Moves `P_ijk` to the cylindrical coordinates `p = (r, a, h)`; `false` (no change) if
-    /// out of range or not finite.
-    pub fn set_point(&mut self, i: usize, j: usize, k: usize, p: DVec3) -> bool {
-        match self.index(i, j, k) {
-            Some(idx) if p.is_finite() => {
-                self.points[idx] = p;
-                true
-            }
-            _ => false,
-        }
+        let lattice = Self::new(frame, divisions)?
+            .lattice
+            .with_points("cylindrical FFD control points", points)?;
+        Ok(Self { lattice })
     }
 
     /// The cylindrical coordinates `(r, a, h)` of a world point.
@@ -268,11 +239,11 @@ impl CylindricalFfd {
                 DVec3::new(moved.x, c.y + turn, moved.z)
             })
             .collect();
-        check_points("globally deformed cylindrical control point", &points)?;
-        Ok(Self {
-            points,
-            ..self.clone()
-        })
+        let lattice = self
+            .lattice
+            .clone()
+            .with_points("globally deformed cylindrical control point", points)?;
+        Ok(Self { lattice })
     }
 
     /// Displacement `D` of layer `(i, j, k)` with phantom radial and height layers and the

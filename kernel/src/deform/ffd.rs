@@ -156,12 +156,92 @@ pub fn bernstein(n: usize, s: f64) -> (Vec<f64>, Vec<f64>) {
     (b, db)
 }
 
+/// The control points of a lattice on a frame, shared by [`Ffd`] and
+/// [`super::cylindrical::CylindricalFfd`] (both dereference to it): `counts[0] x counts[1] x
+/// counts[2]` points, `P_ijk` at index `(i counts[1] + j) counts[2] + k`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ControlLattice {
+    pub(super) frame: Parallelepiped,
+    pub(super) divisions: [usize; 3],
+    pub(super) counts: [usize; 3],
+    pub(super) points: Vec<DVec3>,
+}
+
+impl ControlLattice {
+    /// This lattice with the control points `points` instead (`what` names them in errors).
+    ///
+    /// # Errors
+    /// The wrong number of points or a point not finite.
+    pub(super) fn with_points(self, what: &str, points: Vec<DVec3>) -> Result<Self, DeformError> {
+        if points.len() != self.points.len() {
+            let [a, b, c] = self.counts;
+            return Err(DeformError::InvalidCount {
+                what: what.into(),
+                requirement: format!("{a} x {b} x {c} = {}", self.points.len()),
+                value: points.len(),
+            });
+        }
+        check_points(what, &points)?;
+        Ok(Self { points, ..self })
+    }
+
+    /// The frame.
+    #[must_use]
+    pub fn frame(&self) -> &Parallelepiped {
+        &self.frame
+    }
+
+    /// `[l, m, n]`.
+    #[must_use]
+    pub fn divisions(&self) -> [usize; 3] {
+        self.divisions
+    }
+
+    /// The control points, in [`ControlLattice::index`] order.
+    #[must_use]
+    pub fn points(&self) -> &[DVec3] {
+        &self.points
+    }
+
+    /// The index of `P_ijk`, `(i counts[1] + j) counts[2] + k` (an FFD: `(i (m + 1) + j)
+    /// (n + 1) + k`; a cylindrical grid: `(i m + j) (n + 1) + k`), or `None` out of range.
+    #[must_use]
+    pub fn index(&self, i: usize, j: usize, k: usize) -> Option<usize> {
+        let [a, b, c] = self.counts;
+        (i < a && j < b && k < c).then(|| (i * b + j) * c + k)
+    }
+
+    /// Moves `P_ijk` to `p`; `false` (and no change) if the index is out of range or `p` is
+    /// not finite.
+    pub fn set_point(&mut self, i: usize, j: usize, k: usize, p: DVec3) -> bool {
+        match self.index(i, j, k) {
+            Some(idx) if p.is_finite() => {
+                self.points[idx] = p;
+                true
+            }
+            _ => false,
+        }
+    }
+}
+
 /// A free-form deformation lattice (course V.4).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Ffd {
-    frame: Parallelepiped,
-    divisions: [usize; 3],
-    points: Vec<DVec3>,
+    lattice: ControlLattice,
+}
+
+impl std::ops::Deref for Ffd {
+    type Target = ControlLattice;
+
+    fn deref(&self) -> &ControlLattice {
+        &self.lattice
+    }
+}
+
+impl std::ops::DerefMut for Ffd {
+    fn deref_mut(&mut self) -> &mut ControlLattice {
+        &mut self.lattice
+    }
 }
 
 impl Ffd {
@@ -187,14 +267,17 @@ impl Ffd {
             }
         }
         Ok(Self {
-            frame,
-            divisions,
-            points,
+            lattice: ControlLattice {
+                frame,
+                divisions,
+                counts: [l + 1, m + 1, n + 1],
+                points,
+            },
         })
     }
 
-    /// A lattice with given control points in world coordinates, index
-    /// `(i (m + 1) + j) (n + 1) + k` (see [`Ffd::index`]).
+    /// A lattice with given control points in world coordinates, in
+    /// [`ControlLattice::index`] order.
     ///
     /// # Errors
     /// A degenerate frame, a zero division, the wrong number of points or a point not finite.
@@ -203,54 +286,10 @@ impl Ffd {
         divisions: [usize; 3],
         points: Vec<DVec3>,
     ) -> Result<Self, DeformError> {
-        let mut ffd = Self::new(frame, divisions)?;
-        if points.len() != ffd.points.len() {
-            return Err(DeformError::InvalidCount {
-                what: "FFD control points".into(),
-                requirement: format!("(l+1)(m+1)(n+1) = {}", ffd.points.len()),
-                value: points.len(),
-            });
-        }
-        check_points("FFD control point", &points)?;
-        ffd.points = points;
-        Ok(ffd)
-    }
-
-    /// The frame.
-    #[must_use]
-    pub fn frame(&self) -> &Parallelepiped {
-        &self.frame
-    }
-
-    /// `[l, m, n]`.
-    #[must_use]
-    pub fn divisions(&self) -> [usize; 3] {
-        self.divisions
-    }
-
-    /// The control points, in [`Ffd::index`] order.
-    #[must_use]
-    pub fn points(&self) -> &[DVec3] {
-        &self.points
-    }
-
-    /// The index of `P_ijk`, `(i (m + 1) + j) (n + 1) + k`, or `None` out of range.
-    #[must_use]
-    pub fn index(&self, i: usize, j: usize, k: usize) -> Option<usize> {
-        let [l, m, n] = self.divisions;
-        (i <= l && j <= m && k <= n).then(|| (i * (m + 1) + j) * (n + 1) + k)
-    }
-
-    /// Moves `P_ijk` to `p`; `false` (and no change) if the index is out of range or `p` is
-    /// not finite.
-    pub fn set_point(&mut self, i: usize, j: usize, k: usize, p: DVec3) -> bool {
-        match self.index(i, j, k) {
-            Some(idx) if p.is_finite() => {
-                self.points[idx] = p;
-                true
-            }
-            _ => false,
-        }
+        let lattice = Self::new(frame, divisions)?
+            .lattice
+            .with_points("FFD control points", points)?;
+        Ok(Self { lattice })
     }
 
     /// Course V.6: the lattice whose control points are moved by the global deformation `d`
@@ -261,11 +300,11 @@ impl Ffd {
     /// A deformed control point that is not finite.
     pub fn deformed_by(&self, d: &impl Deform) -> Result<Self, DeformError> {
         let points: Vec<DVec3> = self.points.iter().map(|&p| d.map(p)).collect();
-        check_points("globally deformed FFD control point", &points)?;
-        Ok(Self {
-            points,
-            ..self.clone()
-        })
+        let lattice = self
+            .lattice
+            .clone()
+            .with_points("globally deformed FFD control point", points)?;
+        Ok(Self { lattice })
     }
 
     /// Whether local coordinates lie in the lattice `[0, 1]^3`.
