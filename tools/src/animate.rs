@@ -6,6 +6,7 @@
 //! Deformations act in object coordinates, before the object's `transforms`; normals follow
 //! Barr's rule `normalize(det(J) J^-T n)`, so shading stays exact.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
@@ -103,17 +104,17 @@ pub enum Deformer<'a, 'c> {
 }
 
 /// `scene` at `frame` of `animation`: every deformed object's mesh replaced by its deformed
-/// mesh. A scene without deformations is returned as it is.
+/// mesh. A scene without deformations is returned as it is (borrowed, not copied).
 ///
 /// # Errors
 /// A frame past the clock, a stack that does not resolve or a mesh that does not deform
 /// (65, naming the object and frame), or a Vulkan failure.
-pub fn frame_scene(
-    scene: &Scene,
+pub fn frame_scene<'s>(
+    scene: &'s Scene,
     animation: &Animation,
     frame: u32,
     deformer: &Deformer<'_, '_>,
-) -> Result<Scene, Error> {
+) -> Result<Cow<'s, Scene>, Error> {
     let time = animation.time(frame)?;
     let named = |i: usize, source: DeformError| Error::Deform {
         object: scene
@@ -130,10 +131,10 @@ pub fn frame_scene(
         .filter_map(|(i, s)| s.as_ref().map(|s| (i, s)))
         .filter(|(i, _)| *i < scene.objects.len())
         .collect();
-    let mut out = scene.clone();
     if jobs.is_empty() {
-        return Ok(out);
+        return Ok(Cow::Borrowed(scene));
     }
+    let mut out = scene.clone();
     match deformer {
         Deformer::Cpu => {
             for &(i, stack) in &jobs {
@@ -160,7 +161,7 @@ pub fn frame_scene(
     for &(i, _) in &jobs {
         check_finite(&out.objects[i].mesh).map_err(|e| named(i, e))?;
     }
-    Ok(out)
+    Ok(Cow::Owned(out))
 }
 
 /// Checks that a deformed mesh's positions are finite (a control function can overflow).

@@ -72,9 +72,11 @@ fn profile_one(
     progress: &Progress,
 ) -> Result<KernelReport, Error> {
     let name = profiled.name.as_str();
-    // The renderers see an animated scene at frame 0, deformed by the CPU reference; the
-    // deformation kernel gets the undeformed meshes and the scene's own stacks.
-    let scene = &frame_scene(&profiled.scene, &profiled.animation, 0, &Deformer::Cpu)?;
+    // The renderers see an animated scene at frame 0, deformed by the CPU reference (only when
+    // they need it); the deformation kernel gets the undeformed meshes and the scene's own
+    // stacks.
+    let frame0 = || frame_scene(&profiled.scene, &profiled.animation, 0, &Deformer::Cpu);
+    let scene = &profiled.scene;
     let facts = SceneFacts {
         name: name.to_string(),
         width: scene.width,
@@ -89,11 +91,12 @@ fn profile_one(
     let step = |m: &str| progress.stage(format!("{} on {name}: {m}", args.kernel.name()));
     Ok(match args.kernel {
         Kernel::Zbuffer => {
-            KernelReport::zbuffer(&facts, &profile_zbuffer(ctx, scene, warmup, runs, step)?)
+            let p = profile_zbuffer(ctx, &*frame0()?, warmup, runs, step)?;
+            KernelReport::zbuffer(&facts, &p)
         }
         Kernel::Raytrace => {
             let options = args.trace_options.options();
-            let p = profile_raytrace(ctx, scene, &options, warmup, runs, step)?;
+            let p = profile_raytrace(ctx, &*frame0()?, &options, warmup, runs, step)?;
             KernelReport::raytrace(&facts, &p, options.max_depth)
         }
         Kernel::Deform if profiled.animation.is_animated() => {

@@ -154,18 +154,14 @@ impl<'c> Renderers<'c> {
         frame: u32,
         backend: Backend,
     ) -> Result<Cow<'s, Scene>, Error> {
-        if !animation.is_animated() {
-            animation.time(frame)?;
-            return Ok(Cow::Borrowed(scene));
-        }
-        let deformed = match (backend, self.ctx) {
-            (Backend::Gpu, Some(ctx)) => {
+        match (backend, self.ctx) {
+            // The pipelines are built only for a scene that has deformations.
+            (Backend::Gpu, Some(ctx)) if animation.is_animated() => {
                 let stage = get_or_build(&self.deform, || DeformStage::new(ctx))?;
-                frame_scene(scene, animation, frame, &Deformer::Gpu(stage))?
+                frame_scene(scene, animation, frame, &Deformer::Gpu(stage))
             }
-            _ => frame_scene(scene, animation, frame, &Deformer::Cpu)?,
-        };
-        Ok(Cow::Owned(deformed))
+            _ => frame_scene(scene, animation, frame, &Deformer::Cpu),
+        }
     }
 
     /// The device and driver names recorded for `backend` and `renderer`.
