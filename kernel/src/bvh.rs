@@ -41,7 +41,7 @@ pub const TRAVERSAL_STACK: usize = 64;
 
 /// Child words of a [`BvhNode`]: an internal child is the index of its node; a leaf child has
 /// bit 31 set, its triangle count in bits 27..31 and its first slot of [`Bvh::order`] in bits
-/// 0..27. Mirrors `CHILD_*` in `shaders/common/raytrace.glsl`.
+/// 0..27. Mirrors `CHILD_*` in `shaders/raytrace/raytrace.glsl`.
 pub mod child {
     /// Leaf flag.
     pub const LEAF: u32 = 1 << 31;
@@ -143,7 +143,7 @@ impl Aabb {
 }
 
 /// A flattened internal node holding both children's boxes (GLSL `BvhNode` in
-/// `shaders/common/raytrace.glsl`, std430, 64 bytes).
+/// `shaders/raytrace/raytrace.glsl`, std430, 64 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct BvhNode {

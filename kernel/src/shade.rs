@@ -101,7 +101,7 @@ pub struct Texture {
     pub texels: Vec<[f32; 4]>,
 }
 
-use crate::raster::layout::{light_kind, GpuLight, GpuMaterial};
+use crate::gpu_scene::layout::{light_kind, GpuLight, GpuMaterial};
 
 /// Lighting at a point, split so textures can modulate it: the shaded colour is
 /// `base * diffuse + specular` (mirrors `shaders/common/shade.glsl`).

@@ -1,7 +1,8 @@
 //! Build-time shader compilation for imsynth-vk: every `*.comp` under a shader root (and the
 //! benchmark-only `*.vert` / `*.frag` of the driver-rasterizer comparison) is compiled
-//! to SPIR-V (Vulkan 1.2 target) with shaderc, resolving `#include "..."` against the root's
-//! `common/` folder. Inputs are sorted and every shader and include is reported with
+//! to SPIR-V (Vulkan 1.2 target) with shaderc, resolving `#include "..."` first against the
+//! including file's own folder (a kernel's private includes live beside its shaders) and then
+//! against the root's `common/` folder (what several kernels share). Inputs are sorted and every shader and include is reported with
 //! `cargo:rerun-if-changed`, so builds are reproducible and incremental.
 
 use std::fs;
@@ -57,7 +58,7 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
     println!("cargo:rerun-if-changed={}", root.display());
     let common = root.join("common");
     let mut includes = Vec::new();
-    collect(&common, &["glsl"], &mut includes);
+    collect(root, &["glsl"], &mut includes);
     includes.sort();
     for inc in &includes {
         println!("cargo:rerun-if-changed={}", inc.display());
@@ -79,8 +80,11 @@ pub fn compile_tree(root: &Path, out_dir: &Path) -> Result<Vec<PathBuf>, String>
         );
         options.set_optimization_level(shaderc::OptimizationLevel::Performance);
         let common = common.clone();
-        options.set_include_callback(move |requested, _ty, _from, _depth| {
-            let path = common.join(requested);
+        options.set_include_callback(move |requested, _ty, from, _depth| {
+            let beside = Path::new(from).parent().map(|dir| dir.join(requested));
+            let path = beside
+                .filter(|p| p.is_file())
+                .unwrap_or_else(|| common.join(requested));
             fs::read_to_string(&path)
                 .map(|content| shaderc::ResolvedInclude {
                     resolved_name: path.to_string_lossy().into_owned(),
@@ -151,6 +155,34 @@ mod tests {
         assert_eq!(ok.len(), 1);
         let bytes = fs::read(&ok[0]).expect("read spv");
         assert_eq!(&bytes[..4], &0x0723_0203_u32.to_le_bytes(), "SPIR-V magic");
+        let _ = fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn includes_resolve_beside_the_shader_before_common() {
+        let dir =
+            std::env::temp_dir().join(format!("imsynth-shaderbuild-inc-{}", std::process::id()));
+        fs::create_dir_all(dir.join("common")).expect("temp dir");
+        fs::create_dir_all(dir.join("k")).expect("temp dir");
+        // The same name in both folders: the kernel's own file must win.
+        fs::write(
+            dir.join("common/x.glsl"),
+            "const int X = undefined_in_common;\n",
+        )
+        .expect("write");
+        fs::write(
+            dir.join("k/x.glsl"),
+            "const int X = 1;\n#include \"y.glsl\"\n",
+        )
+        .expect("write");
+        fs::write(dir.join("common/y.glsl"), "const int Y = 2;\n").expect("write");
+        fs::write(
+            dir.join("k/a.comp"),
+            "#version 460\n#include \"x.glsl\"\nlayout(local_size_x = X + Y) in;\nvoid main() {}\n",
+        )
+        .expect("write");
+        let out = compile_tree(&dir, &dir).expect("includes resolve: k/x.glsl, then common/y.glsl");
+        assert_eq!(out.len(), 1);
         let _ = fs::remove_dir_all(&dir);
     }
 }

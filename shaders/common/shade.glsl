@@ -1,9 +1,9 @@
 // Local illumination and texturing. CPU twin: imsynth_kernel::shade (illuminate,
-// sample_bilinear) and imsynth_kernel::raster::resolve (view_vector).
+// sample_bilinear) and imsynth_kernel::zbuffer::resolve (view_vector).
 #ifndef IMSYNTH_SHADE_GLSL
 #define IMSYNTH_SHADE_GLSL
 
-#include "zbuffer.glsl"
+#include "gpu_scene.glsl"
 
 struct Lighting {
     vec3 diffuse;

@@ -1,4 +1,4 @@
-// Shared matrix helpers. CPU twin: imsynth_kernel::raster::vertex (same operation order).
+// Shared matrix helpers. CPU twin: imsynth_kernel::zbuffer::vertex (same operation order).
 #ifndef IMSYNTH_TRANSFORM_GLSL
 #define IMSYNTH_TRANSFORM_GLSL
 

@@ -1,6 +1,6 @@
 #version 460
 // Closest-hit ray queries: one invocation per ray. CPU twin:
-// imsynth_kernel::trace::intersect::closest_hit.
+// imsynth_kernel::raytrace::intersect::closest_hit.
 
 layout(local_size_x = 64) in;
 

@@ -1,6 +1,6 @@
 #version 460
 // Any-hit (shadow) ray queries: one invocation per ray, 1 when something cuts the ray.
-// CPU twin: imsynth_kernel::trace::intersect::occluded.
+// CPU twin: imsynth_kernel::raytrace::intersect::occluded.
 
 layout(local_size_x = 64) in;
 

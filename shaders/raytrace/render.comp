@@ -3,8 +3,8 @@
 // primary ray through the pixel centre, one shadow ray per contributing light, mirror
 // reflection and Snell refraction weighted by the exact Fresnel reflectance, followed with an
 // explicit depth-first stack. The rules and the combination formula are documented in the CPU
-// twin: imsynth_kernel::trace::whitted (same names, same operations in the same order).
-#include "zbuffer.glsl"
+// twin: imsynth_kernel::raytrace::whitted (same names, same operations in the same order).
+#include "gpu_scene.glsl"
 #include "transform.glsl"
 #define RT_NODES_BINDING 2
 #define RT_TRIS_BINDING 3
@@ -12,7 +12,7 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 0) readonly buffer Frame { FrameParams scene_frame; };
+layout(std430, binding = 0) readonly buffer Frame { SceneParams scene_frame; };
 layout(std430, binding = 1) readonly buffer Params { TraceParams params; };
 layout(std430, binding = 4) readonly buffer Positions { float positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { float normals[]; };

@@ -1,12 +1,12 @@
 #version 460
-// Test only (tests/tests/gpu_layout.rs): reads one of each shared struct and writes every
+// Test only (tests/tests/shader_layout.rs): reads one of each shared struct and writes every
 // field, in declaration order, as raw 32-bit words. If a Rust #[repr(C)] struct and its GLSL
 // twin disagree on any offset, the words come back in the wrong places.
-#include "zbuffer.glsl"
+#include "../zbuffer/zbuffer.glsl"
 
 layout(local_size_x = 1) in;
 
-layout(std430, binding = 0) readonly buffer Frames { FrameParams frames[]; };
+layout(std430, binding = 0) readonly buffer Frames { SceneParams frames[]; };
 layout(std430, binding = 1) readonly buffer Tris { TriInfo tris[]; };
 layout(std430, binding = 2) readonly buffer Materials { GpuMaterial materials[]; };
 layout(std430, binding = 3) readonly buffer Lights { GpuLight lights[]; };
@@ -21,7 +21,7 @@ void put4(vec4 v) { putf(v.x); putf(v.y); putf(v.z); putf(v.w); }
 void putm(mat4 m) { put4(m[0]); put4(m[1]); put4(m[2]); put4(m[3]); }
 
 void main() {
-    FrameParams f = frames[0];
+    SceneParams f = frames[0];
     putm(f.view_proj); putm(f.view); put4(f.eye); put4(f.ambient); put4(f.background);
     put(f.width); put(f.height); put(f.vertex_count); put(f.triangle_count);
     put(f.light_count); put(f.cull_backfaces); put(f.sub_capacity); putf(f.guard);

@@ -5,7 +5,7 @@
 // which clips and sets them up. The split keeps the Sutherland-Hodgman arrays out of this
 // shader (on llvmpipe their mere presence cost about 40% of the pass), and setting up here
 // saves writing and reading back a 64-byte sub-triangle per triangle. CPU twin:
-// imsynth_kernel::raster::clip then imsynth_kernel::raster::setup.
+// imsynth_kernel::zbuffer::clip then imsynth_kernel::zbuffer::setup.
 #include "clip.glsl"
 #include "setup.glsl"
 

@@ -2,8 +2,8 @@
 // Clip and setup stages, slow pass (DESIGN §3.2, §3.3): homogeneous Sutherland-Hodgman
 // clipping, against the near and far planes and the guard band, of the triangles the fast pass
 // listed, then a fan of sub-triangles, each set up. Launched indirectly with one invocation per
-// listed triangle. CPU twin: imsynth_kernel::raster::clip (same plane order, same intersection
-// formula) then imsynth_kernel::raster::setup.
+// listed triangle. CPU twin: imsynth_kernel::zbuffer::clip (same plane order, same intersection
+// formula) then imsynth_kernel::zbuffer::setup.
 #include "clip.glsl"
 #include "setup.glsl"
 

@@ -1,12 +1,12 @@
 #version 460
 // Raster stage, small triangles (DESIGN §3.4): one invocation per triangle over its bounding
-// box. CPU twin: imsynth_kernel::raster::coverage.
+// box. CPU twin: imsynth_kernel::zbuffer::coverage.
 #extension GL_EXT_shader_atomic_int64 : require
 #include "coverage.glsl"
 
 layout(local_size_x = 64) in;
 
-layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
+layout(std430, binding = 0) readonly buffer Frame { SceneParams frame; };
 layout(std430, binding = 1) readonly buffer Counters { uint counters[]; };
 layout(std430, binding = 2) readonly buffer Setup { SetupTri setup[]; };
 layout(std430, binding = 3) buffer Vis { uint64_t vis[]; };

@@ -4,7 +4,7 @@
 // tile). The workgroup bins the large-triangle list against its tile in chunks of 256; every
 // invocation then tests its pixels against the binned triangles and keeps the minimum,
 // starting from what the small-triangle pass left in the visibility buffer. CPU twin:
-// imsynth_kernel::raster::coverage (the same minimum, computed without the culling below).
+// imsynth_kernel::zbuffer::coverage (the same minimum, computed without the culling below).
 // On llvmpipe a 32x32 tile took a third of the time of 16x16 tiles with one pixel per
 // invocation (one classification per triangle serves four times the pixels); 64x64 tiles
 // (sixteen pixels an invocation) saved about a quarter more.
@@ -28,7 +28,7 @@
 
 layout(local_size_x = 16, local_size_y = 16) in;
 
-layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
+layout(std430, binding = 0) readonly buffer Frame { SceneParams frame; };
 layout(std430, binding = 1) readonly buffer Counters { uint counters[]; };
 layout(std430, binding = 2) readonly buffer Setup { SetupTri setup[]; };
 layout(std430, binding = 3) readonly buffer Large { uint large[]; };

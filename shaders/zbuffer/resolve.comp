@@ -1,13 +1,13 @@
 #version 460
 // Resolve stage (DESIGN §3.5): shade the winning triangle of every pixel. Perspective-correct
 // barycentrics by 2D homogeneous rasterization from the scene triangle's clip vertices.
-// CPU twin: imsynth_kernel::raster::resolve.
+// CPU twin: imsynth_kernel::zbuffer::resolve.
 #include "zbuffer.glsl"
 #include "transform.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
+layout(std430, binding = 0) readonly buffer Frame { SceneParams frame; };
 layout(std430, binding = 1) readonly buffer Vis { uint64_t vis[]; };
 layout(std430, binding = 2) readonly buffer Clip { vec4 clip[]; };
 layout(std430, binding = 3) readonly buffer Positions { float positions[]; };

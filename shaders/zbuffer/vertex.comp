@@ -1,6 +1,6 @@
 #version 460
 // Vertex stage of the compute z-buffer (DESIGN §3.1): object-space positions to clip space.
-// CPU twin: imsynth_kernel::raster::vertex::transform_vertices.
+// CPU twin: imsynth_kernel::zbuffer::vertex::transform_vertices.
 #include "transform.glsl"
 
 layout(local_size_x = 64) in;

@@ -48,7 +48,7 @@ pub fn assert_no_validation_messages(ctx: &Context) {
 
 use glam::{DMat4, DVec3, Vec2, Vec3};
 use imsynth_kernel::frame::look_at;
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::Mesh;
 use imsynth_kernel::projection::perspective_fov;
 use imsynth_kernel::scene::{Camera, Object, Scene};

@@ -6,7 +6,7 @@
 use glam::{DVec3, Vec3};
 use imsynth_kernel::deform::barr::{Bend, Taper, Twist};
 use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, ResolvedStack};
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::shade::ShadingMode;
@@ -184,7 +184,7 @@ fn gpu_deformed_render_matches_the_cpu_reference_path() {
         s.objects[1].transform = glam::DMat4::from_translation(DVec3::new(1.2, 0.0, -0.6));
     }
     let gpu = zbuffer.render(&gpu_scene).expect("GPU render").framebuffer;
-    let cpu = imsynth_kernel::raster::render(&cpu_scene).expect("CPU render");
+    let cpu = imsynth_kernel::zbuffer::render(&cpu_scene).expect("CPU render");
     assert!(
         gpu.id.iter().filter(|&&i| i == 1).count() > 1000
             && gpu.id.iter().filter(|&&i| i == 2).count() > 1000,

@@ -3,8 +3,8 @@
 //! depth interpolation or edge tie-breaking differ).
 
 use glam::DVec3;
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::sphere;
-use imsynth_kernel::raster::prepare::prepare;
 use imsynth_kernel::shade::ShadingMode;
 use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
 use imsynth_vk::driver_raster::DriverRaster;
@@ -34,7 +34,7 @@ fn driver_rasterizer_agrees_with_compute_prim() {
     let p = prepare(&scene).expect("prepare");
     let driver = DriverRaster::new(&ctx).expect("pipeline");
     let run = driver
-        .run(&p.positions, &p.indices, &p.frame.view_proj, 160, 120, 3)
+        .run(&p.positions, &p.indices, &p.params.view_proj, 160, 120, 3)
         .expect("draw");
     assert_eq!(run.times_ns.len(), 3);
     assert!(run.times_ns.iter().all(|t| *t > 0.0), "{:?}", run.times_ns);

@@ -6,12 +6,12 @@ use glam::{DMat4, DVec3, Vec2, Vec3};
 use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::{self as proj, OrthoView, ViewBox};
-use imsynth_kernel::raster::coverage::cover;
-use imsynth_kernel::raster::layout::SetupTri;
-use imsynth_kernel::raster::render_stages;
-use imsynth_kernel::raster::setup::kind;
 use imsynth_kernel::scene::{Camera, Scene};
 use imsynth_kernel::shade::{Material, ShadingMode, Texture};
+use imsynth_kernel::zbuffer::coverage::cover;
+use imsynth_kernel::zbuffer::layout::SetupTri;
+use imsynth_kernel::zbuffer::render_stages;
+use imsynth_kernel::zbuffer::setup::kind;
 use imsynth_tests::{
     assert_framebuffers_match, assert_no_validation_messages, gpu_context, gpu_context_with,
     perspective_camera, scene_with, triangle_soup,
@@ -446,7 +446,7 @@ fn renders_are_deterministic() {
     let a = zb.render(&scene).expect("first");
     let b = zb.render(&scene).expect("second");
     assert_eq!(a.visibility, b.visibility);
-    let bits = |fb: &imsynth_kernel::image::Framebuffer| {
+    let bits = |fb: &imsynth_kernel::framebuffer::Framebuffer| {
         fb.color
             .iter()
             .flatten()

@@ -154,7 +154,7 @@ mod tests {
     #[test]
     fn large_triangles_cover_most_of_the_screen() {
         let scene = bench_scene("large").unwrap();
-        let fb = imsynth_kernel::raster::render(&scene).unwrap();
+        let fb = imsynth_kernel::zbuffer::render(&scene).unwrap();
         let covered = fb.id.iter().filter(|&&id| id != 0).count();
         assert!(covered * 2 > fb.len(), "{covered} of {} pixels", fb.len());
     }

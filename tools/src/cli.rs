@@ -14,9 +14,9 @@ use std::sync::Mutex;
 
 use clap::error::ErrorKind;
 use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
+use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_kernel::shade::ShadingMode;
-use imsynth_kernel::trace::{TraceOptions, MAX_TRACE_DEPTH};
 use serde::{Deserialize, Serialize};
 
 use crate::diff::{tolerance_channels, Channel};

@@ -6,7 +6,7 @@
 
 use std::path::Path;
 
-use imsynth_kernel::raster::prepare::prepare;
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::scene::Scene;
 use imsynth_vk::deform::GpuDeformError;
 use imsynth_vk::profile::{

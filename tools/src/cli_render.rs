@@ -8,9 +8,9 @@ use std::cell::OnceCell;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::raytrace::TraceOptions;
 use imsynth_kernel::scene::Scene;
-use imsynth_kernel::trace::TraceOptions;
 use imsynth_vk::deform::DeformStage;
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
@@ -196,8 +196,8 @@ impl<'c> Renderers<'c> {
     ) -> Result<Framebuffer, Error> {
         if backend == Backend::Cpu {
             return match renderer {
-                Renderer::Zbuffer => Ok(imsynth_kernel::raster::render(scene)?),
-                Renderer::Raytrace => imsynth_kernel::trace::render(scene, options)
+                Renderer::Zbuffer => Ok(imsynth_kernel::zbuffer::render(scene)?),
+                Renderer::Raytrace => imsynth_kernel::raytrace::render(scene, options)
                     .map_err(|e| VkError::Trace(e).into()),
             };
         }

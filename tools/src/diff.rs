@@ -35,7 +35,7 @@ use exr::meta::attribute::Text;
 use exr::meta::header::LayerAttributes;
 use exr::prelude::traits::*;
 use exr::prelude::SmallVec;
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use serde::Serialize;
 
 use crate::atomic::write_atomically;

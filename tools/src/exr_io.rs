@@ -30,7 +30,7 @@ use exr::meta::MetaData;
 // The builder traits of `exr::prelude` (`read()`, `.write()` and their steps).
 use exr::prelude::traits::*;
 use exr::prelude::SmallVec;
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::atomic::write_atomically;

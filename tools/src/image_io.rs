@@ -11,7 +11,7 @@ use std::path::Path;
 
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_kernel::shade::Texture;
 

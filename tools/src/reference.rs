@@ -36,7 +36,7 @@
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
 
-use imsynth_kernel::trace::{TraceOptions, MAX_TRACE_DEPTH};
+use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_vk::Context;
 use serde::Deserialize;
 
@@ -294,9 +294,9 @@ fn failure_paths(failures: &Path, name: &str) -> [PathBuf; 5] {
 fn write_failure(
     failures: &Path,
     name: &str,
-    current: &imsynth_kernel::image::Framebuffer,
+    current: &imsynth_kernel::framebuffer::Framebuffer,
     meta: &ExrMetadata,
-    reference: &imsynth_kernel::image::Framebuffer,
+    reference: &imsynth_kernel::framebuffer::Framebuffer,
     tolerances: &Tolerances,
 ) -> Result<Vec<PathBuf>, Error> {
     std::fs::create_dir_all(failures).map_err(FileError::on("create the folder", failures))?;

@@ -205,7 +205,7 @@ fn squash_scene_renders_a_frame_sequence_that_squashes_and_stretches() {
     // (frame 0, t = 0). Frames 12 and 13 (t = 0.26) are the same picture: every sine of the
     // scene is symmetric about t = 1/4.
     let cube_pixels =
-        |f: &imsynth_kernel::image::Framebuffer| f.id.iter().filter(|&&i| i == 2).count();
+        |f: &imsynth_kernel::framebuffer::Framebuffer| f.id.iter().filter(|&&i| i == 2).count();
     assert!(
         cube_pixels(&frames[2]) > cube_pixels(&frames[0]),
         "no stretch"

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use common::{assert_code, assert_fails, imsynth, s};
 use imsynth::exr_io::{write_exr, ExrMetadata};
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use serde_json::Value;
 
 fn scratch(name: &str) -> PathBuf {

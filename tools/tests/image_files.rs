@@ -10,7 +10,7 @@ use imsynth::exr_io::{
     ATTR_VERSION,
 };
 use imsynth::image_io::write_png;
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use proptest::prelude::*;
 
 fn scratch(name: &str) -> PathBuf {

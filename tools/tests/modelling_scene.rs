@@ -39,7 +39,7 @@ fn modelling_scene_builds_every_kind_and_renders() {
         assert!(!o.mesh.triangles.is_empty(), "{}", o.name);
         o.mesh.validate().expect("valid mesh");
     }
-    let fb = imsynth_kernel::raster::render(&loaded.scene).expect("renders");
+    let fb = imsynth_kernel::zbuffer::render(&loaded.scene).expect("renders");
     let ids: std::collections::BTreeSet<u32> = fb.id.iter().copied().filter(|&i| i != 0).collect();
     assert!(ids.len() >= 8, "most objects are visible: {ids:?}");
 }

@@ -110,7 +110,7 @@ fn reference_set_matches_on_lavapipe() {
 fn one_scene_set(
     dir: &Path,
     name: &str,
-    edit: impl FnOnce(&mut imsynth_kernel::image::Framebuffer),
+    edit: impl FnOnce(&mut imsynth_kernel::framebuffer::Framebuffer),
 ) {
     let scene = reference_dir().join(format!("{name}.toml"));
     let index = format!(

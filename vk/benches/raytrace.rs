@@ -10,12 +10,12 @@
 use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::perspective_fov;
-use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode};
-use imsynth_kernel::trace::whitted::{camera_ray, shadow_ray};
-use imsynth_kernel::trace::{
+use imsynth_kernel::raytrace::whitted::{camera_ray, shadow_ray};
+use imsynth_kernel::raytrace::{
     closest_hit, occluded, prepare, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
+use imsynth_kernel::scene::{Camera, Object, Scene};
+use imsynth_kernel::shade::{Light, Material, ShadingMode};
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::{Context, ContextOptions};
 use rayon::prelude::*;
@@ -166,7 +166,7 @@ fn main() {
         let ts = prepare(&scene, &trace_options).expect("prepare");
         let stats = ts.bvh.stats;
         let accel = ts.accel();
-        let f = &ts.prepared.frame;
+        let f = &ts.prepared.params;
         let primary: Vec<Ray> = (0..SIDE)
             .step_by(step)
             .flat_map(|y| (0..SIDE).step_by(step).map(move |x| (x, y)))

@@ -9,7 +9,7 @@ use crate::error::{Result, VkError, VkResultExt};
 use ash::vk;
 use gpu_allocator::vulkan::{Allocation, AllocationCreateDesc, AllocationScheme};
 use gpu_allocator::MemoryLocation;
-use imsynth_kernel::raster::layout::Mat4Columns;
+use imsynth_kernel::gpu_scene::layout::Mat4Columns;
 
 const VERT: &[u8] = spirv!("bench_driver_vert");
 const FRAG: &[u8] = spirv!("bench_driver_frag");

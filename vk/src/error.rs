@@ -77,7 +77,7 @@ pub enum VkError {
     Scene(#[from] imsynth_kernel::scene::SceneError),
     /// The scene cannot be ray traced (materials, camera, BVH capacity, depth).
     #[error(transparent)]
-    Trace(#[from] imsynth_kernel::trace::TraceError),
+    Trace(#[from] imsynth_kernel::raytrace::TraceError),
     /// Host-side data did not fit the buffer it was meant for.
     #[error("buffer '{name}': {reason}")]
     BufferUse {

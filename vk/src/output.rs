@@ -3,7 +3,7 @@
 //! their read-back into a [`Framebuffer`].
 
 use crate::{Buffer, Context, MemoryLocation, Result};
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 
 /// `out_color` (vec4), `out_normal_depth` (vec4: normal xyz, depth w), `out_ids` (uvec2: id,
 /// prim), one element per pixel, host-visible.

@@ -15,11 +15,11 @@ use crate::zbuffer::ZBuffer;
 use imsynth_kernel::bvh::BvhStats;
 use imsynth_kernel::deform::gpu::GpuStack;
 use imsynth_kernel::deform::ResolvedStack;
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::Mesh;
-use imsynth_kernel::raster::prepare::prepare;
+use imsynth_kernel::raytrace::whitted::{camera_ray, shadow_ray};
+use imsynth_kernel::raytrace::{self, Ray, TraceOptions};
 use imsynth_kernel::scene::Scene;
-use imsynth_kernel::trace::whitted::{camera_ray, shadow_ray};
-use imsynth_kernel::trace::{self, Ray, TraceOptions};
 
 /// Summary of one quantity over the timed runs, in nanoseconds.
 #[derive(Clone, Debug, PartialEq)]
@@ -237,7 +237,7 @@ pub fn profile_zbuffer(
     let (driver_times, agreement) = match DriverRaster::new(ctx) {
         Ok(d) => {
             progress("driver rasterizer");
-            let f = &prepared.frame;
+            let f = &prepared.params;
             let mut frames = Vec::new();
             for i in 0..warmup + timed.len() as u32 {
                 let start = std::time::Instant::now();
@@ -364,9 +364,9 @@ fn batched<T>(
 
 /// Profiles the GPU ray tracer on `scene` with `options`: the BVH is built once, then
 /// `warmup` untimed and `runs` timed full renders, then the same counts of a primary-ray batch
-/// (the camera ray of every pixel, `kernel::trace::whitted::camera_ray`, closest hit, back
+/// (the camera ray of every pixel, `kernel::raytrace::whitted::camera_ray`, closest hit, back
 /// faces culled when the scene culls them) and of a shadow-ray batch (from every primary hit
-/// towards every light, `kernel::trace::whitted::shadow_ray`, any hit).
+/// towards every light, `kernel::raytrace::whitted::shadow_ray`, any hit).
 ///
 /// # Errors
 /// An invalid scene or option, a limit, a timeout or a failed Vulkan call.
@@ -379,14 +379,14 @@ pub fn profile_raytrace(
     mut progress: impl FnMut(&str),
 ) -> Result<RayTraceProfile> {
     progress("building the BVH");
-    let ts = trace::prepare(scene, options)?;
+    let ts = raytrace::prepare(scene, options)?;
     let tracer = RayTracer::new(ctx)?;
     let (timed, _) = timed_runs("raytrace", warmup, runs, &mut progress, || {
         let r = tracer.render_prepared(&ts)?;
         Ok((r.timings, ()))
     })?;
     let accel = ts.accel();
-    let f = &ts.prepared.frame;
+    let f = &ts.prepared.params;
     let cull = f.cull_backfaces != 0;
     let primary_rays: Vec<Ray> = (0..f.height)
         .flat_map(|y| (0..f.width).map(move |x| (x, y)))
@@ -402,7 +402,7 @@ pub fn profile_raytrace(
     };
     let lights = &ts.prepared.lights;
     let shadow = if options.shadows && !lights.is_empty() {
-        let world = trace::world_triangles(&ts.prepared);
+        let world = raytrace::world_triangles(&ts.prepared);
         let shadow_rays: Vec<Ray> = hits
             .iter()
             .filter_map(|h| world.get(h.tri as usize).map(|t| (*t, h)))

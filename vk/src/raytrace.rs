@@ -2,7 +2,7 @@
 //! Whitted ray tree per pixel (primary ray, a shadow ray per light, reflection and refraction)
 //! through a BVH built on the CPU by `imsynth_kernel::bvh`; `closest.comp` and `occluded.comp`
 //! answer batches of closest-hit and any-hit ray queries. Each kernel's CPU twin is in
-//! `imsynth_kernel::trace`, and results agree with it (hit triangles exactly, colours within
+//! `imsynth_kernel::raytrace`, and results agree with it (hit triangles exactly, colours within
 //! float rounding).
 
 use crate::output::Outputs;
@@ -10,9 +10,9 @@ use crate::{
     Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, VkError,
 };
 use imsynth_kernel::bvh::BvhStats;
-use imsynth_kernel::image::Framebuffer;
-use imsynth_kernel::raster::layout::GpuLight;
-use imsynth_kernel::trace::{
+use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::gpu_scene::layout::GpuLight;
+use imsynth_kernel::raytrace::{
     prepare, Accel, Hit, Ray, TraceError, TraceOptions, TraceScene, MAX_TRACE_DEPTH,
 };
 
@@ -110,7 +110,7 @@ impl<'c> RayTracer<'c> {
             }));
         }
         let p = &ts.prepared;
-        let f = &p.frame;
+        let f = &p.params;
         let lights: &[GpuLight] = if p.lights.is_empty() {
             &[GpuLight {
                 kind: 0,
@@ -218,7 +218,7 @@ impl<'c> RayTracer<'c> {
         })
     }
 
-    /// Closest hits of `rays` (twin of `imsynth_kernel::trace::closest_hit`); back faces are
+    /// Closest hits of `rays` (twin of `imsynth_kernel::raytrace::closest_hit`); back faces are
     /// skipped when `cull`. `accel.nodes` must not be empty.
     ///
     /// # Errors
@@ -233,7 +233,7 @@ impl<'c> RayTracer<'c> {
         self.query(&self.closest, accel, rays, cull, "raytrace.closest")
     }
 
-    /// Whether anything cuts each of `rays` (twin of `imsynth_kernel::trace::occluded`): 1 or 0.
+    /// Whether anything cuts each of `rays` (twin of `imsynth_kernel::raytrace::occluded`): 1 or 0.
     ///
     /// # Errors
     /// As [`RayTracer::closest_hits`].

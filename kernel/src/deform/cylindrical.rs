@@ -38,7 +38,7 @@ use super::Deform;
 /// Radius (in grid units) at which the Jacobian is evaluated for points on the axis. The polar
 /// map's Jacobian divides by `r`, so the `f32` GPU kernel loses about `eps_f32 / r` of it:
 /// at `1e-6` its normals on the axis were `3e-2` off the `f64` ones, at `1e-3` they agree to
-/// about `1e-4` (`tests/tests/gpu_deform.rs`), while the one-sided value along `a = 0` moves by
+/// about `1e-4` (`tests/tests/deform_gpu_cpu.rs`), while the one-sided value along `a = 0` moves by
 /// `O(1e-3)` from its limit.
 pub const AXIS_RADIUS: f64 = 1e-3;
 

@@ -4,8 +4,8 @@
 //! [`GpuRecord`]s (one per step, each with up to two [`GpuFunction`]s) and an array of floats
 //! (polynomial coefficients, B-spline values, lattice control points). The structs are
 //! declared twice, here (`#[repr(C)]`, `bytemuck::Pod`) and as the GLSL structs of the same
-//! names in `shaders/common/deform.glsl`; the size tests below and the GPU-against-CPU test
-//! (`tests/tests/gpu_deform.rs`) tie them together.
+//! names in `shaders/deform/deform.glsl`; the size tests below and the GPU-against-CPU test
+//! (`tests/tests/deform_gpu_cpu.rs`) tie them together.
 //!
 //! One invocation per vertex applies every record in order to the position, with the two
 //! vertex lists of [`super::stack`], and accumulates the Jacobian for the normal
@@ -129,7 +129,7 @@ pub fn groups(records: &[GpuRecord]) -> u32 {
 /// `GpuRecord::flags` bit: copy the final list into the initial list after the step.
 pub const FLAG_ACTUALIZE: u32 = 1;
 
-/// A control function (GLSL `GpuFunction` in `shaders/common/deform.glsl`, 48 bytes).
+/// A control function (GLSL `GpuFunction` in `shaders/deform/deform.glsl`, 48 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuFunction {
@@ -151,7 +151,7 @@ pub struct GpuFunction {
     pub pad: u32,
 }
 
-/// One step of a stack (GLSL `GpuRecord` in `shaders/common/deform.glsl`, 256 bytes).
+/// One step of a stack (GLSL `GpuRecord` in `shaders/deform/deform.glsl`, 256 bytes).
 ///
 /// `v` by kind: bend `v[0] = (ymin, ymax, y0, k)`; pinch `v[0] = (zmin, zmax, -, -)`; drag
 /// `v[0] = (A, R)`, `v[1] = (A', u)`, `v[2].x = v`; FFD `v[0] = P0`, `v[1..4]` the gradients of
@@ -441,7 +441,7 @@ fn frame_record(
     Ok(())
 }
 
-// ---- the f32 twin of shaders/deform/apply.comp and shaders/common/deform.glsl ---------------
+// ---- the f32 twin of shaders/deform/apply.comp and shaders/deform/deform.glsl ---------------
 
 type V3 = [f32; 3];
 /// Column-major 3x3 matrix: `m[col][row]`, as GLSL's `mat3`.

@@ -1,19 +1,19 @@
 //! The compute z-buffer on the GPU (DESIGN §3): vertex, clip with setup, raster (small triangles
 //! and 32x32 tiles) and resolve, each its own labelled, timed dispatch. Every stage mirrors a
-//! module of `imsynth_kernel::raster`, and the visibility buffer is bit-identical to the CPU
+//! module of `imsynth_kernel::zbuffer`, and the visibility buffer is bit-identical to the CPU
 //! reference's.
 
 pub mod vertex;
 
 use crate::output::Outputs;
 use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result};
-use imsynth_kernel::image::Framebuffer;
-use imsynth_kernel::raster::layout::{FrameParams, GpuLight};
-use imsynth_kernel::raster::prepare::{prepare, Prepared};
+use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::gpu_scene::layout::{GpuLight, SceneParams};
+use imsynth_kernel::gpu_scene::prepare::{prepare, Prepared};
 use imsynth_kernel::scene::Scene;
 use vertex::VertexStage;
 
-/// `counters` slots (`shaders/common/zbuffer.glsl`): large triangles, triangles left to the
+/// `counters` slots (`shaders/zbuffer/zbuffer.glsl`): large triangles, triangles left to the
 /// clip stage's slow pass.
 const COUNTER_LARGE: u32 = 1;
 const COUNTER_SLOW_CLIP: u32 = 2;
@@ -70,7 +70,7 @@ struct Inputs<'c> {
 }
 
 impl<'c> Inputs<'c> {
-    fn upload(ctx: &'c Context, p: &Prepared, frame: &FrameParams) -> Result<Self> {
+    fn upload(ctx: &'c Context, p: &Prepared, frame: &SceneParams) -> Result<Self> {
         let lights: &[GpuLight] = if p.lights.is_empty() {
             &[GpuLight {
                 kind: 0,
@@ -145,7 +145,7 @@ impl<'c> ZBuffer<'c> {
     /// An invalid scene, a device limit, a timeout or a failed Vulkan call.
     pub fn render(&self, scene: &Scene) -> Result<Rendered> {
         let prepared = prepare(scene)?;
-        let mut frame = prepared.frame;
+        let mut frame = prepared.params;
         loop {
             let rendered = self.render_prepared(&prepared, &frame)?;
             if rendered.sub_triangles <= frame.sub_capacity {
@@ -178,7 +178,7 @@ impl<'c> ZBuffer<'c> {
         )
     }
 
-    fn render_prepared(&self, p: &Prepared, frame: &FrameParams) -> Result<Rendered> {
+    fn render_prepared(&self, p: &Prepared, frame: &SceneParams) -> Result<Rendered> {
         let ctx = self.ctx;
         let pixels = u64::from(frame.width) * u64::from(frame.height);
         let verts = u64::from(frame.vertex_count);

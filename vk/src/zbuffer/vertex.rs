@@ -1,8 +1,8 @@
 //! Vertex stage on the GPU: `shaders/zbuffer/vertex.comp`, twin of
-//! `imsynth_kernel::raster::vertex::transform_vertices`.
+//! `imsynth_kernel::zbuffer::vertex::transform_vertices`.
 
 use crate::{Batch, Buffer, ComputePipeline, Context, MemoryLocation, Result};
-use imsynth_kernel::raster::vertex::Mat4Columns;
+use imsynth_kernel::zbuffer::vertex::Mat4Columns;
 
 /// Workgroup size of `vertex.comp`.
 pub const WORKGROUP: u32 = 64;

@@ -1,9 +1,9 @@
 //! Structures shared with the ray-tracing shaders, declared twice and tied together (STYLE):
 //! each `#[repr(C)]` struct here matches the GLSL struct of the same name in
-//! `shaders/common/raytrace.glsl` under std430 rules. The sizes are tested below;
-//! `tests/tests/gpu_raytrace.rs` checks every field end to end (GPU results equal the CPU's).
+//! `shaders/raytrace/raytrace.glsl` under std430 rules. The sizes are tested below;
+//! `tests/tests/raytrace_gpu_cpu.rs` checks every field end to end (GPU results equal the CPU's).
 
-use crate::raster::layout::Mat4Columns;
+use crate::gpu_scene::layout::Mat4Columns;
 use bytemuck::{Pod, Zeroable};
 
 /// A triangle in BVH leaf order (GLSL `RtTriangle`, 48 bytes): world-space vertices and the
@@ -26,7 +26,7 @@ pub struct RtTriangle {
 }
 
 /// The ray-tracing part of a material (GLSL `RtMaterial`, 16 bytes), parallel to
-/// `raster::layout::GpuMaterial` (same index).
+/// `gpu_scene::layout::GpuMaterial` (same index).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct RtMaterial {
@@ -41,7 +41,7 @@ pub struct RtMaterial {
 }
 
 /// Per-frame ray-tracing constants (GLSL `TraceParams`, 80 bytes), beside the z-buffer's
-/// `FrameParams`.
+/// `SceneParams`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TraceParams {

@@ -1,5 +1,5 @@
 // Shared by the two clip passes (DESIGN §3.2): plane distances and the reservation of setup
-// slots. CPU twin: imsynth_kernel::raster::clip (same plane order, same intersection formula).
+// slots. CPU twin: imsynth_kernel::zbuffer::clip (same plane order, same intersection formula).
 // Declares the buffers at bindings 0 (frame), 1 (clip-space vertices), 2 (indices) and
 // 3 (counters); each pass declares binding 4 (the triangles left to the slow pass), and
 // setup.glsl bindings 5 and 6.
@@ -10,7 +10,7 @@
 #extension GL_KHR_shader_subgroup_ballot : require
 #include "zbuffer.glsl"
 
-layout(std430, binding = 0) readonly buffer Frame { FrameParams frame; };
+layout(std430, binding = 0) readonly buffer Frame { SceneParams frame; };
 layout(std430, binding = 1) readonly buffer Clip { vec4 clip[]; };
 layout(std430, binding = 2) readonly buffer Indices { uint indices[]; };
 layout(std430, binding = 3) buffer Counters { uint counters[]; };

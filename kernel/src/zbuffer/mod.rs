@@ -5,19 +5,18 @@
 pub mod clip;
 pub mod coverage;
 pub mod layout;
-pub mod prepare;
 pub mod resolve;
 pub mod setup;
 pub mod vertex;
 
-use crate::image::Framebuffer;
+use crate::framebuffer::Framebuffer;
 use crate::scene::{Scene, SceneError};
 
 /// Every intermediate of a CPU render, for stage-by-stage comparison with the GPU.
 #[derive(Clone, Debug)]
 pub struct Stages {
     /// The flattened scene.
-    pub prepared: prepare::Prepared,
+    pub prepared: crate::gpu_scene::prepare::Prepared,
     /// Vertex stage output.
     pub clip: Vec<[f32; 4]>,
     /// Clip stage output.
@@ -35,14 +34,14 @@ pub struct Stages {
 /// # Errors
 /// The scene does not validate.
 pub fn render_stages(scene: &Scene) -> Result<Stages, SceneError> {
-    let prepared = prepare::prepare(scene)?;
-    let f = prepared.frame;
+    let prepared = crate::gpu_scene::prepare::prepare(scene)?;
+    let f = prepared.params;
     let clip = vertex::transform_vertices(&f.view_proj, &prepared.positions);
     let subs = clip::clip_stage(&clip, &prepared.indices, f.guard);
     let setup = setup::setup_stage(&subs, f.width, f.height, f.cull_backfaces != 0);
     let vis = coverage::raster_stage(&setup, f.width, f.height);
     let inputs = resolve::ResolveInputs {
-        frame: &prepared.frame,
+        scene: &prepared.params,
         clip: &clip,
         positions: &prepared.positions,
         normals: &prepared.normals,

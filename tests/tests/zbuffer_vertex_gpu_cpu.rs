@@ -1,6 +1,6 @@
 //! The vertex stage on the GPU equals its CPU twin bit for bit, with validation clean.
 
-use imsynth_kernel::raster::vertex::{transform_vertices, Mat4Columns};
+use imsynth_kernel::zbuffer::vertex::{transform_vertices, Mat4Columns};
 use imsynth_tests::{assert_no_validation_messages, gpu_context, gpu_context_with};
 use imsynth_vk::zbuffer::vertex::VertexStage;
 use imsynth_vk::Validation;

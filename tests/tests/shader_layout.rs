@@ -1,11 +1,10 @@
-//! The Rust #[repr(C)] structs of `kernel::raster::layout` and their GLSL twins in
-//! `shaders/common/zbuffer.glsl` agree on every field offset: the GPU reads one of each,
+//! The Rust #[repr(C)] structs of `kernel::gpu_scene::layout` and `kernel::zbuffer::layout` and
+//! their GLSL twins in `shaders/common/gpu_scene.glsl` and `shaders/zbuffer/zbuffer.glsl` agree on every field offset: the GPU reads one of each,
 //! written from Rust with a distinct word in every 32-bit slot, and writes the fields back in
 //! declaration order. Padding is skipped on purpose: only named fields are compared.
 
-use imsynth_kernel::raster::layout::{
-    FrameParams, GpuLight, GpuMaterial, SetupTri, SubTri, TriInfo,
-};
+use imsynth_kernel::gpu_scene::layout::{GpuLight, GpuMaterial, SceneParams, TriInfo};
+use imsynth_kernel::zbuffer::layout::{SetupTri, SubTri};
 use imsynth_tests::{assert_no_validation_messages, gpu_context};
 use imsynth_vk::{Batch, Buffer, ComputePipeline, MemoryLocation};
 
@@ -24,7 +23,7 @@ fn words_of<T: bytemuck::Pod>(v: &T) -> Vec<u32> {
 #[test]
 fn shared_structs_have_the_same_layout_in_glsl() {
     let ctx = gpu_context();
-    let frame: FrameParams = numbered(1000);
+    let frame: SceneParams = numbered(1000);
     let tri: TriInfo = numbered(2000);
     let material: GpuMaterial = numbered(3000);
     let light: GpuLight = numbered(4000);

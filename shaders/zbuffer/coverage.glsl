@@ -1,4 +1,4 @@
-// Coverage test shared by both raster paths. CPU twin: imsynth_kernel::raster::coverage.
+// Coverage test shared by both raster paths. CPU twin: imsynth_kernel::zbuffer::coverage.
 #ifndef IMSYNTH_COVERAGE_GLSL
 #define IMSYNTH_COVERAGE_GLSL
 

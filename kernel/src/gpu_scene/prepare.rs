@@ -2,7 +2,7 @@
 //! (object transforms applied in f64, rounded once to f32), per-triangle data, materials,
 //! lights, texels and the frame constants. CPU-only; the GPU path uploads the result.
 
-use super::layout::{light_kind, FrameParams, GpuLight, GpuMaterial, Mat4Columns, TriInfo};
+use super::layout::{light_kind, GpuLight, GpuMaterial, Mat4Columns, SceneParams, TriInfo};
 use crate::scene::{Scene, SceneError};
 use crate::shade::{Light, ShadingMode};
 use glam::{DMat4, DVec4, Vec3};
@@ -11,15 +11,11 @@ use glam::{DMat4, DVec4, Vec3};
 /// fixed point fits i32 and edge functions fit i64 with room to spare.
 pub const GUARD_PIXELS: f64 = 32768.0;
 
-/// Triangles whose pixel bounding box is narrower and lower than this are rasterized by one
-/// invocation each; larger ones go to the tile pass (32x32 tiles).
-pub const SMALL_TRIANGLE_EXTENT: i32 = 16;
-
 /// The flattened scene.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Prepared {
     /// Frame constants.
-    pub frame: FrameParams,
+    pub params: SceneParams,
     /// World positions, xyz packed.
     pub positions: Vec<f32>,
     /// World unit normals, xyz packed.
@@ -190,7 +186,7 @@ pub fn prepare(scene: &Scene) -> Result<Prepared, SceneError> {
     }
     p.lights = scene.lights.iter().map(light).collect();
     let triangle_count = p.tris.len() as u32;
-    p.frame = FrameParams {
+    p.params = SceneParams {
         view_proj: columns(&(scene.camera.projection * scene.camera.view)),
         view: columns(&scene.camera.view),
         eye: eye(&scene.camera),

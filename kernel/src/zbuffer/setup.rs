@@ -1,10 +1,13 @@
-//! Setup stage (DESIGN §3.3), CPU twin of `shaders/common/setup.glsl` (run by both clip passes
+//! Setup stage (DESIGN §3.3), CPU twin of `shaders/zbuffer/setup.glsl` (run by both clip passes
 //! on the GPU): perspective division,
 //! viewport mapping, snapping to 24.8 fixed point (8 sub-pixel bits), the signed area, face
 //! culling, orientation normalised to `area > 0`, the pixel bounding box and the depth plane.
 
 use super::layout::{SetupTri, SubTri};
-use super::prepare::SMALL_TRIANGLE_EXTENT;
+
+/// Triangles whose pixel bounding box is narrower and lower than this are rasterized by one
+/// invocation each; larger ones go to the tile pass (32x32 tiles).
+pub const SMALL_TRIANGLE_EXTENT: i32 = 16;
 
 /// Sub-pixel bits of the fixed-point grid.
 pub const SUBPIXEL_BITS: u32 = 8;

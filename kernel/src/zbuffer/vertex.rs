@@ -1,7 +1,7 @@
 //! Vertex stage (DESIGN §3.1), the CPU twin of `shaders/zbuffer/vertex.comp`: object-space
 //! positions to clip space with the same f32 operations in the same order as the shader.
 
-pub use super::layout::Mat4Columns;
+pub use crate::gpu_scene::layout::Mat4Columns;
 
 /// `M * p` summed column by column, left to right, without fused multiply-add:
 /// `((c0 * x + c1 * y) + c2 * z) + c3 * w` (mirrors `mat_mul` in `shaders/common/transform.glsl`).

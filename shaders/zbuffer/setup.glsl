@@ -1,6 +1,6 @@
 // Triangle setup (DESIGN §3.3), run by both clip passes on every triangle they pass on:
 // perspective division, 24.8 fixed point, i64 signed area, culling, pixel bounding box, depth
-// plane, small or large. CPU twin: imsynth_kernel::raster::setup. Include after clip.glsl
+// plane, small or large. CPU twin: imsynth_kernel::zbuffer::setup. Include after clip.glsl
 // (it uses `frame` and `counters`); declares the setup records (binding 5) and the list of
 // large triangles (binding 6).
 #ifndef IMSYNTH_SETUP_GLSL

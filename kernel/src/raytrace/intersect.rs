@@ -1,4 +1,4 @@
-//! Ray queries against the BVH, CPU twin of `shaders/common/raytrace.glsl` (same names, same
+//! Ray queries against the BVH, CPU twin of `shaders/raytrace/raytrace.glsl` (same names, same
 //! f32 operations in the same order; the shader marks them `precise`): the watertight
 //! ray-triangle test, the robust slab test and ordered, fixed-stack traversal for closest hit
 //! and any hit (course VIII.4.4.1: "the intersection points of the ray with all the objects are

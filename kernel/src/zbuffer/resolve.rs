@@ -9,9 +9,9 @@
 //! triangles need no attribute bookkeeping.
 
 use super::coverage::VIS_CLEAR;
-use super::layout::{FrameParams, GpuLight, GpuMaterial, TriInfo};
 use super::vertex::mat_mul;
-use crate::image::Framebuffer;
+use crate::framebuffer::Framebuffer;
+use crate::gpu_scene::layout::{GpuLight, GpuMaterial, SceneParams, TriInfo};
 use crate::shade::{illuminate, sample_bilinear, Lighting};
 use glam::{Vec2, Vec3};
 
@@ -19,7 +19,7 @@ use glam::{Vec2, Vec3};
 #[derive(Clone, Copy, Debug)]
 pub struct ResolveInputs<'a> {
     /// Frame constants.
-    pub frame: &'a FrameParams,
+    pub scene: &'a SceneParams,
     /// Clip-space vertices from the vertex stage.
     pub clip: &'a [[f32; 4]],
     /// World positions, xyz packed.
@@ -107,7 +107,7 @@ pub struct PixelSample {
 /// Shades scene triangle `tri` at pixel `(x, y)`.
 #[must_use]
 pub fn shade_pixel(inp: &ResolveInputs<'_>, tri: u32, x: u32, y: u32) -> PixelSample {
-    let f = inp.frame;
+    let f = inp.scene;
     let t = tri as usize;
     let idx = [
         inp.indices[3 * t],
@@ -207,7 +207,7 @@ pub fn shade_pixel(inp: &ResolveInputs<'_>, tri: u32, x: u32, y: u32) -> PixelSa
 /// Resolves a whole visibility buffer into a framebuffer.
 #[must_use]
 pub fn resolve_stage(inp: &ResolveInputs<'_>, vis: &[u64]) -> Framebuffer {
-    let f = inp.frame;
+    let f = inp.scene;
     let mut fb = Framebuffer::new(f.width, f.height, f.background);
     for (i, &v) in vis.iter().enumerate() {
         if v == VIS_CLEAR {

@@ -46,10 +46,10 @@
 
 use super::intersect::{closest_hit, occluded, Accel};
 use super::layout::{Hit, Ray, RtMaterial, TraceParams, NO_HIT};
-use crate::raster::layout::{light_kind, FrameParams, GpuLight, GpuMaterial, TriInfo};
-use crate::raster::resolve::view_vector;
-use crate::raster::vertex::mat_mul;
+use crate::gpu_scene::layout::{light_kind, GpuLight, GpuMaterial, SceneParams, TriInfo};
 use crate::shade::{ambient_term, light_term, sample_bilinear, Lighting};
+use crate::zbuffer::resolve::view_vector;
+use crate::zbuffer::vertex::mat_mul;
 use glam::{Vec2, Vec3};
 
 /// Largest `max_depth` (bounces after the primary hit) the fixed stack supports.
@@ -62,7 +62,7 @@ const RAY_STACK: usize = MAX_TRACE_DEPTH as usize + 1;
 #[derive(Clone, Copy, Debug)]
 pub struct TraceInputs<'a> {
     /// Frame constants (the z-buffer's).
-    pub frame: &'a FrameParams,
+    pub scene: &'a SceneParams,
     /// Ray-tracing constants.
     pub params: &'a TraceParams,
     /// BVH and triangles.
@@ -122,7 +122,7 @@ fn interpolate3(v: [Vec3; 3], b: [f32; 3]) -> Vec3 {
 
 /// The primary ray of pixel `(x, y)`: near and far points of its centre unprojected.
 #[must_use]
-pub fn camera_ray(frame: &FrameParams, params: &TraceParams, x: u32, y: u32) -> Ray {
+pub fn camera_ray(frame: &SceneParams, params: &TraceParams, x: u32, y: u32) -> Ray {
     let px = (x as f32 + 0.5) * (2.0 / frame.width as f32) - 1.0;
     let py = (y as f32 + 0.5) * (2.0 / frame.height as f32) - 1.0;
     let near = mat_mul(&params.inv_view_proj, [px, py, 0.0, 1.0]);
@@ -215,7 +215,7 @@ fn lighting_at(
     p: Vec3,
     face: Vec3,
 ) -> Lighting {
-    let ambient = xyz(inp.frame.ambient);
+    let ambient = xyz(inp.scene.ambient);
     let mut acc = ambient_term(ambient, m);
     for light in inp.lights {
         let c = light_term(light, m, q, n, v);
@@ -242,7 +242,7 @@ struct Surface {
 /// Shades `hit` of a ray with unit direction `d`; `primary` selects the z-buffer's view vector
 /// (towards the eye) over `-d`.
 fn shade_surface(inp: &TraceInputs<'_>, hit: &Hit, d: Vec3, primary: bool) -> Surface {
-    let f = inp.frame;
+    let f = inp.scene;
     let t = hit.tri as usize;
     let idx = [
         inp.indices[3 * t],
@@ -343,7 +343,7 @@ struct Pending {
 /// Traces pixel `(x, y)`.
 #[must_use]
 pub fn trace_pixel(inp: &TraceInputs<'_>, x: u32, y: u32) -> TracedPixel {
-    let f = inp.frame;
+    let f = inp.scene;
     let ray0 = camera_ray(f, inp.params, x, y);
     let hit0 = closest_hit(&inp.accel, &ray0, f.cull_backfaces != 0);
     let mut out = TracedPixel {

@@ -1,10 +1,10 @@
 // Ray queries against the BVH: the watertight ray-triangle test (Woop, Benthin and Wald 2013,
 // with an exact sign for edge functions that round to zero), the conservative slab test
 // (Ize 2013) and ordered fixed-stack traversal of two-box nodes (Aila and Laine 2009) for
-// closest and any hit. CPU twin: imsynth_kernel::trace::intersect (same names, same float
+// closest and any hit. CPU twin: imsynth_kernel::raytrace::intersect (same names, same float
 // operations in the same order; `precise` keeps the compiler from fusing them).
 // Structures match the #[repr(C)] structs of the same name in kernel/src/bvh.rs (BvhNode) and
-// kernel/src/trace/layout.rs (std430).
+// kernel/src/raytrace/layout.rs (std430).
 // The including shader defines RT_NODES_BINDING and RT_TRIS_BINDING, the bindings at which
 // this file declares `nodes[]` (BvhNode) and `rt_tris[]` (RtTriangle).
 #ifndef IMSYNTH_RAYTRACE_GLSL

@@ -1,7 +1,7 @@
 //! CPU reference of the compute ray tracer (DESIGN §4; course VIII.4.4 ray tracing, IX.7.2
 //! cast shadows), the twin of `shaders/raytrace/*.comp`.
 //!
-//! [`prepare`] flattens the scene exactly as the z-buffer does (`raster::prepare`), builds a
+//! [`prepare`] flattens the scene exactly as the z-buffer does (`gpu_scene::prepare`), builds a
 //! binned-SAH BVH over the world-space triangles ([`crate::bvh`]), stores the triangles in
 //! leaf order ([`layout::RtTriangle`]) and the ray-tracing material fields
 //! ([`layout::RtMaterial`]); [`TraceScene::render`] traces one Whitted ray tree per pixel
@@ -18,8 +18,8 @@ pub use layout::{Hit, Ray, RtMaterial, RtTriangle, TraceParams, NO_HIT};
 pub use whitted::{trace_pixel, TraceInputs, TracedPixel, MAX_TRACE_DEPTH};
 
 use crate::bvh::{build, Bvh, BvhError, BvhOptions};
-use crate::image::Framebuffer;
-use crate::raster::prepare::{columns, prepare as prepare_raster, Prepared};
+use crate::framebuffer::Framebuffer;
+use crate::gpu_scene::prepare::{columns, prepare as prepare_raster, Prepared};
 use crate::scene::{Scene, SceneError};
 use glam::Vec3;
 
@@ -185,7 +185,7 @@ pub fn prepare(scene: &Scene, options: &TraceOptions) -> Result<TraceScene, Trac
         max_depth: options.max_depth,
         shadows: u32::from(options.shadows),
         node_count: bvh.nodes.len() as u32,
-        triangle_count: prepared.frame.triangle_count,
+        triangle_count: prepared.params.triangle_count,
     };
     Ok(TraceScene {
         prepared,
@@ -211,7 +211,7 @@ impl TraceScene {
     pub fn inputs(&self) -> TraceInputs<'_> {
         let p = &self.prepared;
         TraceInputs {
-            frame: &p.frame,
+            scene: &p.params,
             params: &self.params,
             accel: self.accel(),
             positions: &p.positions,
@@ -230,7 +230,7 @@ impl TraceScene {
     #[must_use]
     pub fn trace_row(&self, y: u32) -> Vec<TracedPixel> {
         let inputs = self.inputs();
-        (0..self.prepared.frame.width)
+        (0..self.prepared.params.width)
             .map(|x| trace_pixel(&inputs, x, y))
             .collect()
     }
@@ -238,7 +238,7 @@ impl TraceScene {
     /// Assembles traced rows (top first) into a framebuffer.
     #[must_use]
     pub fn framebuffer(&self, pixels: impl IntoIterator<Item = TracedPixel>) -> Framebuffer {
-        let f = &self.prepared.frame;
+        let f = &self.prepared.params;
         let mut fb = Framebuffer::new(f.width, f.height, f.background);
         for (i, px) in pixels.into_iter().enumerate().take(fb.len()) {
             fb.color[i] = px.color;
@@ -253,7 +253,7 @@ impl TraceScene {
     /// Traces every pixel, single-threaded.
     #[must_use]
     pub fn render(&self) -> Framebuffer {
-        self.framebuffer((0..self.prepared.frame.height).flat_map(|y| self.trace_row(y)))
+        self.framebuffer((0..self.prepared.params.height).flat_map(|y| self.trace_row(y)))
     }
 }
 

@@ -13,15 +13,15 @@
 
 use glam::{DMat4, DVec3, DVec4, Vec2, Vec3};
 use imsynth_kernel::frame::look_at;
-use imsynth_kernel::image::Framebuffer;
+use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, torus, unit_cube, Mesh};
 use imsynth_kernel::projection::{self as proj, ViewBox};
-use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode, Texture};
-use imsynth_kernel::trace::whitted::camera_ray;
-use imsynth_kernel::trace::{
+use imsynth_kernel::raytrace::whitted::camera_ray;
+use imsynth_kernel::raytrace::{
     self, closest_hit, occluded, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
+use imsynth_kernel::scene::{Camera, Object, Scene};
+use imsynth_kernel::shade::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{
     assert_no_validation_messages, gpu_context, perspective_camera, triangle_soup,
 };
@@ -259,7 +259,7 @@ fn test_scenes() -> Vec<(&'static str, Scene)> {
 
 /// The smallest barycentric weight of the CPU's primary hit at pixel `i`.
 fn primary_edge_weight(ts: &TraceScene, i: usize) -> f32 {
-    let f = &ts.prepared.frame;
+    let f = &ts.prepared.params;
     let (x, y) = (i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(
         &ts.accel(),
@@ -279,7 +279,7 @@ fn assert_gpu_equals_cpu(
     scene: &Scene,
     options: &TraceOptions,
 ) -> Framebuffer {
-    let ts = trace::prepare(scene, options).expect("prepare");
+    let ts = raytrace::prepare(scene, options).expect("prepare");
     let gpu = tracer.render_prepared(&ts).expect("GPU render").framebuffer;
     let cpu = ts.render();
     let n = cpu.len();
@@ -388,7 +388,7 @@ fn primary_visibility_agrees_with_the_zbuffer() {
         ..TraceOptions::default()
     };
     for (name, s) in test_scenes() {
-        let ts = trace::prepare(&s, &local).expect("prepare");
+        let ts = raytrace::prepare(&s, &local).expect("prepare");
         let rt = tracer.render_prepared(&ts).expect("ray trace").framebuffer;
         let zb = zbuffer.render(&s).expect("z-buffer").framebuffer;
         let n = rt.len();
@@ -501,7 +501,7 @@ proptest! {
     ) {
         let transform = DMat4::from_translation(DVec3::new(tx, ty, tz)) * DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle);
         let mesh = sphere(DVec3::ZERO, 1.0, 8, 11).expect("sphere");
-        let ts = trace::prepare(&single_object_scene(mesh.clone(), transform), &TraceOptions::default()).expect("prepare");
+        let ts = raytrace::prepare(&single_object_scene(mesh.clone(), transform), &TraceOptions::default()).expect("prepare");
         let o = transform.transform_point3(DVec3::new(f64::from(ox), f64::from(oy), f64::from(oz))).as_vec3();
         for r in rays_through_vertices_and_edges(&mesh, transform, &[o]) {
             prop_assert!(closest_hit(&ts.accel(), &r, false).tri != NO_HIT, "ray {:?} leaked", r);
@@ -515,7 +515,7 @@ fn no_ray_leaks_through_a_closed_mesh_gpu() {
     let ctx = gpu_context();
     let tracer = RayTracer::new(&ctx).expect("pipelines");
     for (mesh, transform) in closed_meshes() {
-        let ts = trace::prepare(
+        let ts = raytrace::prepare(
             &single_object_scene(mesh.clone(), transform),
             &TraceOptions::default(),
         )
@@ -593,7 +593,7 @@ fn ray_queries_equal_cpu_on_a_triangle_soup() {
         })
         .collect();
     let s = single_object_scene(triangle_soup(&tris), DMat4::IDENTITY);
-    let ts = trace::prepare(&s, &TraceOptions::default()).expect("prepare");
+    let ts = raytrace::prepare(&s, &TraceOptions::default()).expect("prepare");
     let rays: Vec<Ray> = (0..20000)
         .map(|k| {
             let o = v(next(), next(), next()) * 6.0;
@@ -636,7 +636,7 @@ fn ray_queries_equal_cpu_on_a_triangle_soup() {
 
 /// Hit point of the primary ray of pixel `i` (CPU).
 fn primary_point(ts: &TraceScene, i: usize) -> Option<(Vec3, u32)> {
-    let f = &ts.prepared.frame;
+    let f = &ts.prepared.params;
     let r = camera_ray(f, &ts.params, i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(&ts.accel(), &r, false);
     (h.tri != NO_HIT).then(|| {
@@ -682,7 +682,7 @@ fn sphere_shadow_boundary_matches_the_analytic_one() {
         direction: l,
         color: Vec3::ONE,
     }];
-    let ts = trace::prepare(&s, &TraceOptions::default()).expect("prepare");
+    let ts = raytrace::prepare(&s, &TraceOptions::default()).expect("prepare");
     let ctx = gpu_context();
     let tracer = RayTracer::new(&ctx).expect("pipelines");
     let gpu = tracer.render_prepared(&ts).expect("render").framebuffer;
@@ -911,7 +911,7 @@ fn glass_slab_shifts_a_ray_as_snell_says() {
         .expect("without")
         .framebuffer;
     let b = tracer.render(&with, &options).expect("with").framebuffer;
-    let cpu = trace::render(&with, &options).expect("cpu");
+    let cpu = raytrace::render(&with, &options).expect("cpu");
     let theta_t = (theta.sin() / f64::from(n)).asin();
     let shift = h * (theta - theta_t).sin() / theta_t.cos();
     let pixel = 2.0 * half / f64::from(w);
@@ -959,8 +959,8 @@ fn renders_are_deterministic() {
         .expect("second")
         .framebuffer;
     assert_eq!(bits(&a), bits(&b));
-    let c = trace::render(&s, &TraceOptions::default()).expect("cpu");
-    let d = trace::render(&s, &TraceOptions::default()).expect("cpu");
+    let c = raytrace::render(&s, &TraceOptions::default()).expect("cpu");
+    let d = raytrace::render(&s, &TraceOptions::default()).expect("cpu");
     assert_eq!(bits(&c), bits(&d));
     assert_no_validation_messages(&ctx);
 }
@@ -974,7 +974,7 @@ fn invalid_input_is_an_error_not_a_panic() {
         .render(
             &s,
             &TraceOptions {
-                max_depth: trace::MAX_TRACE_DEPTH + 1,
+                max_depth: raytrace::MAX_TRACE_DEPTH + 1,
                 ..TraceOptions::default()
             }
         )
@@ -1000,12 +1000,12 @@ fn invalid_input_is_an_error_not_a_panic() {
     ] {
         let mut t = s.clone();
         t.materials[0] = bad;
-        assert!(trace::render(&t, &TraceOptions::default()).is_err());
+        assert!(raytrace::render(&t, &TraceOptions::default()).is_err());
         assert!(tracer.render(&t, &TraceOptions::default()).is_err());
     }
     let mut singular = s.clone();
     singular.camera.projection = DMat4::ZERO;
-    assert!(trace::render(&singular, &TraceOptions::default()).is_err());
+    assert!(raytrace::render(&singular, &TraceOptions::default()).is_err());
     let mut empty = s;
     empty.objects.clear();
     let fb = tracer
