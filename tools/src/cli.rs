@@ -17,10 +17,11 @@ use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
 use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_kernel::shade::ShadingMode;
-use serde::{Deserialize, Serialize};
+use imsynth_scene::diff::{tolerance_channels, Channel};
+use imsynth_scene::render::{Backend, Renderer};
+use imsynth_scene::Error;
 
-use crate::diff::{tolerance_channels, Channel};
-use crate::error::{Error, ExitStatus};
+use crate::exit::{exit_status, ExitStatus};
 
 /// Renders scenes with the compute z-buffer or ray tracer (GPU, Vulkan) or their CPU
 /// references; profiles, compares and checks the results.
@@ -67,8 +68,8 @@ pub struct DeformArgs {
     #[arg(long, default_value_t = 0)]
     pub frame: u32,
     /// Where the deformation runs: the GPU kernel or the CPU reference (f64).
-    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
     #[arg(long)]
     pub device: Option<String>,
@@ -87,44 +88,38 @@ pub struct MeshArgs {
     pub out: PathBuf,
 }
 
-/// Where a renderer runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
+/// Where a kernel runs (`--backend`; the library's [`Backend`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
     /// Vulkan compute on the chosen device.
     Gpu,
     /// The CPU reference (imsynth-kernel).
     Cpu,
 }
 
-/// Which rendering algorithm runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Renderer {
+impl From<BackendArg> for Backend {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Gpu => Self::Gpu,
+            BackendArg::Cpu => Self::Cpu,
+        }
+    }
+}
+
+/// Which rendering algorithm runs (`--renderer`; the library's [`Renderer`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RendererArg {
     /// The compute z-buffer (DESIGN §3).
     Zbuffer,
     /// The Whitted ray tracer (DESIGN §4).
     Raytrace,
 }
 
-impl Renderer {
-    /// The name on the command line and in files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Zbuffer => "zbuffer",
-            Self::Raytrace => "raytrace",
-        }
-    }
-}
-
-impl Backend {
-    /// The name on the command line and in files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Gpu => "gpu",
-            Self::Cpu => "cpu",
+impl From<RendererArg> for Renderer {
+    fn from(r: RendererArg) -> Self {
+        match r {
+            RendererArg::Zbuffer => Self::Zbuffer,
+            RendererArg::Raytrace => Self::Raytrace,
         }
     }
 }
@@ -199,11 +194,11 @@ pub struct RenderArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
     pub height: Option<u32>,
     /// Rendering algorithm.
-    #[arg(long, value_enum, default_value_t = Renderer::Zbuffer)]
-    pub renderer: Renderer,
+    #[arg(long, value_enum, default_value_t = RendererArg::Zbuffer)]
+    pub renderer: RendererArg,
     /// Where it runs.
-    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
     #[arg(long)]
     pub device: Option<String>,
@@ -329,7 +324,7 @@ pub struct DiffArgs {
     /// Write a heat map EXR (R: largest error, differs: mask) and a PNG beside it.
     #[arg(long, value_name = "OUT.exr")]
     pub heatmap: Option<PathBuf>,
-    /// Print the report as JSON (schema: `imsynth::cli_diff`) instead of text.
+    /// Print the report as JSON (schema: `imsynth::commands::diff`) instead of text.
     #[arg(long)]
     pub json: bool,
 }
@@ -352,7 +347,7 @@ pub struct ReferenceArgs {
     pub only: Vec<String>,
     /// Render with this backend instead of each scene's (checking only).
     #[arg(long, value_enum)]
-    pub backend: Option<Backend>,
+    pub backend: Option<BackendArg>,
     /// Where a failed check writes the current image and its heat maps.
     #[arg(long, default_value = "target/reference-failures")]
     pub failures: PathBuf,
@@ -367,13 +362,13 @@ pub struct ReferenceArgs {
 /// Whatever the command fails with; [`Error::exit_status`] gives the exit code.
 pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
     match &cli.command {
-        Command::Render(args) => crate::cli_render::render(args).map(|()| ExitStatus::Ok),
-        Command::Devices => crate::cli_devices::devices().map(|()| ExitStatus::Ok),
-        Command::Profile(args) => crate::cli_profile::profile(args).map(|()| ExitStatus::Ok),
-        Command::Diff(args) => crate::cli_diff::diff(args),
-        Command::Reference(args) => crate::cli_reference::reference(args),
+        Command::Render(args) => crate::commands::render::render(args).map(|()| ExitStatus::Ok),
+        Command::Devices => crate::commands::devices::devices().map(|()| ExitStatus::Ok),
+        Command::Profile(args) => crate::commands::profile::profile(args).map(|()| ExitStatus::Ok),
+        Command::Diff(args) => crate::commands::diff::diff(args),
+        Command::Reference(args) => crate::commands::reference::reference(args),
         Command::Mesh(args) => {
-            let triangles = crate::cli_mesh::mesh(
+            let triangles = crate::commands::mesh::mesh(
                 &args.kind,
                 &args.params,
                 &args.out,
@@ -382,7 +377,7 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
             println!("wrote {} ({triangles} triangles)", args.out.display());
             Ok(ExitStatus::Ok)
         }
-        Command::Deform(args) => crate::cli_deform::deform(args).map(|()| ExitStatus::Ok),
+        Command::Deform(args) => crate::commands::deform::deform(args).map(|()| ExitStatus::Ok),
     }
 }
 
@@ -461,7 +456,7 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
         Ok(Ok(status)) => status,
         Ok(Err(e)) => {
             report(&e.to_string());
-            e.exit_status()
+            exit_status(&e)
         }
         Err(_) => {
             let message = PANIC_MESSAGE

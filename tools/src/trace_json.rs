@@ -30,9 +30,9 @@ use std::path::Path;
 use serde::Serialize;
 use serde_json::{json, Value};
 
-use crate::atomic::write_bytes_atomically;
-use crate::error::Error;
 use crate::profile_report::{KernelReport, ProfileReport};
+use imsynth_scene::io::atomic_write::write_bytes_atomically;
+use imsynth_scene::Error;
 
 /// A whole trace file.
 #[derive(Clone, Debug, Serialize)]

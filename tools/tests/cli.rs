@@ -4,8 +4,8 @@
 mod common;
 
 use common::{assert_code, assert_fails, imsynth, write, Run, TINY};
-use imsynth::exr_io::{read_exr, ATTR_DEVICE, ATTR_DRIVER, ATTR_SCENE_HASH, ATTR_VERSION};
-use imsynth::scene::source_hash;
+use imsynth_scene::format::source_hash;
+use imsynth_scene::io::exr::{read_exr, ATTR_DEVICE, ATTR_DRIVER, ATTR_SCENE_HASH, ATTR_VERSION};
 
 fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch("cli", name)
@@ -269,7 +269,7 @@ fn render_tiny(renderer: &str, backend: &str, extra: &[&str], env: &[(&str, &str
 fn cpu_render_of_tiny_scene_writes_exr_with_all_channels() {
     let run = render_tiny("zbuffer", "cpu", &[], &[]);
     assert!(
-        run.stdout.contains("CPU reference (imsynth-kernel raster)"),
+        run.stdout.contains("CPU reference (imsynth-kernel zbuffer)"),
         "{}",
         run.stdout
     );
@@ -291,7 +291,7 @@ fn cpu_ray_trace_of_tiny_scene_writes_exr_with_all_channels() {
     let options = ["--max-depth", "2", "--no-shadows"];
     let run = render_tiny("raytrace", "cpu", &options, &[]);
     assert!(
-        run.stdout.contains("CPU reference (imsynth-kernel trace)"),
+        run.stdout.contains("CPU reference (imsynth-kernel raytrace)"),
         "{}",
         run.stdout
     );
@@ -361,7 +361,7 @@ fn default_scene_renders_with_overrides() {
     );
     let hash = format!(
         "fnv1a64:{:016x}",
-        source_hash(imsynth::scene::DEFAULT_SCENE_TOML.as_bytes())
+        source_hash(imsynth_scene::format::DEFAULT_SCENE_TOML.as_bytes())
     );
     assert_eq!(image.attributes.get(ATTR_SCENE_HASH), Some(&hash));
 }

@@ -9,10 +9,10 @@ use common::{assert_code, assert_fails, imsynth, s, write};
 use std::path::Path;
 
 use glam::{DVec3, Vec3};
-use imsynth::exr_io::read_exr;
-use imsynth::obj::load_obj;
-use imsynth::scene::{load_scene, parse_spec, Overrides};
 use imsynth_kernel::deform::Deform;
+use imsynth_scene::format::{load_scene, parse_spec, Overrides};
+use imsynth_scene::io::exr::read_exr;
+use imsynth_scene::io::obj::load_obj;
 
 fn scratch(name: &str) -> std::path::PathBuf {
     common::scratch("cli_deform", name)
@@ -170,7 +170,7 @@ fn deform_rejects_bad_specs_frames_and_files() {
 #[test]
 fn squash_scene_renders_a_frame_sequence_that_squashes_and_stretches() {
     let dir = scratch("squash");
-    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/scenes/squash.toml");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/squash.toml");
     let out = dir.join("sq.exr");
     let run = imsynth(
         &[

@@ -7,8 +7,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use common::{assert_code, assert_fails, imsynth, s};
-use imsynth::exr_io::{write_exr, ExrMetadata};
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_scene::io::exr::{write_exr, ExrMetadata};
 use serde_json::Value;
 
 fn scratch(name: &str) -> PathBuf {

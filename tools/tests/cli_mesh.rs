@@ -111,7 +111,7 @@ fn every_kind_exports_an_obj_that_reads_back() {
             .and_then(|s| s.split(' ').next())
             .and_then(|n| n.parse().ok())
             .expect("count printed");
-        let import = imsynth::obj::load_obj(&out).expect("our OBJ reads back");
+        let import = imsynth_scene::io::obj::load_obj(&out).expect("our OBJ reads back");
         assert_eq!(import.mesh.triangles.len(), triangles, "{kind}");
         assert!(triangles > 0, "{kind}");
         import.mesh.validate().expect("valid mesh");

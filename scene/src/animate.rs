@@ -7,7 +7,6 @@
 //! Barr's rule `normalize(det(J) J^-T n)`, so shading stays exact.
 
 use std::borrow::Cow;
-use std::ops::Range;
 
 use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
 use imsynth_kernel::mesh::{Mesh, MeshError};
@@ -68,10 +67,10 @@ impl Animation {
     /// The time of `frame`.
     ///
     /// # Errors
-    /// A frame past the clock's last ([`Error::Usage`]).
+    /// A frame past the clock's last ([`Error::Request`]).
     pub fn time(&self, frame: u32) -> Result<f64, Error> {
         self.clock.time(frame).ok_or_else(|| {
-            Error::Usage(format!(
+            Error::Request(format!(
                 "frame {frame} is past the master clock's {} frame(s) (frames 0..{})",
                 self.clock.frames, self.clock.frames
             ))
@@ -176,64 +175,5 @@ pub fn check_finite(mesh: &Mesh) -> Result<(), DeformError> {
         }
         .into()),
         None => Ok(()),
-    }
-}
-
-/// Parses a frame range: `N`, `A..B` (B excluded) or `A..=B`.
-///
-/// # Errors
-/// Text that is not a range, or an empty range ([`Error::Usage`]).
-pub fn parse_frames(text: &str) -> Result<Range<u32>, Error> {
-    let bad = || {
-        Error::Usage(format!(
-            "--frames must be N, A..B (B excluded) or A..=B, got '{text}'"
-        ))
-    };
-    let num = |s: &str| s.trim().parse::<u32>().map_err(|_| bad());
-    let past = |n: u32| {
-        n.checked_add(1).ok_or_else(|| {
-            Error::Usage(format!(
-                "--frames: frame {n} is past every master clock (at most {} frames)",
-                crate::scene::deform::MAX_FRAMES
-            ))
-        })
-    };
-    let range = if let Some((a, b)) = text.split_once("..=") {
-        num(a)?..past(num(b)?)?
-    } else if let Some((a, b)) = text.split_once("..") {
-        num(a)?..num(b)?
-    } else {
-        let n = num(text)?;
-        n..past(n)?
-    };
-    if range.is_empty() {
-        return Err(Error::Usage(format!("--frames '{text}' is an empty range")));
-    }
-    Ok(range)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn frame_ranges_parse_like_rust_ranges() {
-        assert_eq!(parse_frames("0..50").unwrap(), 0..50);
-        assert_eq!(parse_frames("3..=5").unwrap(), 3..6);
-        assert_eq!(parse_frames("7").unwrap(), 7..8);
-        for bad in [
-            "",
-            "a..b",
-            "5..5",
-            "9..2",
-            "-1..3",
-            "1..2..3",
-            "4294967295..=4294967295",
-        ] {
-            assert!(
-                matches!(parse_frames(bad), Err(Error::Usage(_))),
-                "'{bad}' accepted"
-            );
-        }
     }
 }

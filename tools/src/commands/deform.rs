@@ -9,14 +9,16 @@ use std::time::Instant;
 use imsynth_kernel::mesh::Mesh;
 use imsynth_vk::deform::{DeformStage, GpuDeformError};
 
-use crate::animate::check_finite;
-use crate::atomic::write_bytes_atomically;
-use crate::cli::{Backend, DeformArgs};
-use crate::cli_render::{check_validation, gpu_context, Progress};
-use crate::error::{Error, FileError};
-use crate::obj::{load_obj, parse_obj};
-use crate::obj_deform::deform_obj_text;
-use crate::scene::load_spec;
+use imsynth_scene::animate::check_finite;
+use imsynth_scene::io::atomic_write::write_bytes_atomically;
+use imsynth_scene::render::Backend;
+
+use crate::cli::DeformArgs;
+use crate::run::{check_validation, gpu_context, Progress};
+use imsynth_scene::format::load_spec;
+use imsynth_scene::io::obj::{load_obj, parse_obj};
+use imsynth_scene::io::obj_deform::deform_obj_text;
+use imsynth_scene::{Error, FileError};
 
 /// Device name printed for the CPU reference.
 pub const CPU_DEFORM_DEVICE: &str = "CPU reference (imsynth-kernel deform, f64)";
@@ -27,8 +29,9 @@ pub const CPU_DEFORM_DEVICE: &str = "CPU reference (imsynth-kernel deform, f64)"
 /// Bad options (2), an unreadable (74) or invalid (65) OBJ or spec, a frame past the spec's
 /// clock (2), a deformation that fails (65), Vulkan unavailable (69), a write failure (74).
 pub fn deform(args: &DeformArgs) -> Result<(), Error> {
-    if args.device.is_some() && args.backend == Backend::Cpu {
-        return Err(Error::Usage(
+    let backend = Backend::from(args.backend);
+    if args.device.is_some() && backend == Backend::Cpu {
+        return Err(Error::Request(
             "--device only applies to --backend gpu".into(),
         ));
     }
@@ -36,7 +39,7 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     progress.stage(format!("reading {}", args.spec.display()));
     let (stack, clock) = load_spec(&args.spec)?;
     let time = clock.time(args.frame).ok_or_else(|| {
-        Error::Usage(format!(
+        Error::Request(format!(
             "--frame {} is past the spec's {} frame(s)",
             args.frame, clock.frames
         ))
@@ -53,7 +56,7 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     load_obj(&args.input)?;
     let bytes = std::fs::read(&args.input).map_err(FileError::on("read", &args.input))?;
     let text = String::from_utf8_lossy(&bytes);
-    let ctx = match args.backend {
+    let ctx = match backend {
         Backend::Gpu => {
             progress.stage("starting Vulkan".into());
             Some(gpu_context(args.device.as_deref())?)

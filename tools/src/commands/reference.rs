@@ -2,11 +2,14 @@
 //! ([`crate::reference`]) and compares it with its reference EXR (exit 1 when one fails or is
 //! missing), or rewrites the references from the GPU path.
 
-use crate::cli::{Backend, ReferenceArgs};
-use crate::cli_render::{check_validation, gpu_context, Progress};
-use crate::diff::{ChannelDiff, ChannelStats, Diff};
-use crate::error::{Error, ExitStatus};
-use crate::reference::{load_index, run, Outcome, RunOptions, SceneResult};
+use imsynth_scene::render::Backend;
+
+use crate::cli::ReferenceArgs;
+use crate::exit::ExitStatus;
+use crate::run::{check_validation, gpu_context, Progress};
+use imsynth_scene::diff::{ChannelDiff, ChannelStats, Diff};
+use imsynth_scene::reference::{load_index, run, Outcome, RunOptions, SceneResult};
+use imsynth_scene::Error;
 
 /// The largest float error of a passing diff (the first channel with it), for the `ok` line.
 fn worst(diff: &Diff) -> String {
@@ -91,10 +94,11 @@ fn report(r: &SceneResult) -> Vec<String> {
 /// Runs `imsynth reference`; the status is 1 when a check failed.
 ///
 /// # Errors
-/// As [`crate::reference::run`], and no Vulkan device for a GPU scene (69).
+/// As [`imsynth_scene::reference::run`], and no Vulkan device for a GPU scene (69).
 pub fn reference(args: &ReferenceArgs) -> Result<ExitStatus, Error> {
     let progress = Progress::new();
-    let needs_gpu = match args.backend {
+    let backend = args.backend.map(Backend::from);
+    let needs_gpu = match backend {
         Some(b) => b == Backend::Gpu,
         None => load_index(&args.dir)?
             .iter()
@@ -113,7 +117,7 @@ pub fn reference(args: &ReferenceArgs) -> Result<ExitStatus, Error> {
     let options = RunOptions {
         update: args.update,
         only: args.only.clone(),
-        backend: args.backend,
+        backend,
         failures: args.failures.clone(),
     };
     let results = run(&args.dir, ctx.as_ref(), &options, |m| {

@@ -10,7 +10,7 @@
 //! | `id`                                 | u32  | object index + 1, 0 = background          |
 //! | `prim`                               | u32  | triangle index + 1, 0 = background        |
 //!
-//! Writing is atomic ([`crate::atomic`]). Reading checks the header before decoding (one part,
+//! Writing is atomic ([`crate::io::atomic_write`]). Reading checks the header before decoding (one part,
 //! flat, sides within `MAX_IMAGE_SIDE`, lossless compression, exactly these channels with these
 //! types, a file long enough for the pixel count it claims) and runs the decoder under
 //! `catch_unwind`, because the `exr` crate can panic on some corrupt inputs; such a panic
@@ -33,15 +33,15 @@ use exr::prelude::SmallVec;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
-use crate::atomic::write_atomically;
 use crate::error::{FileError, ImageIoError};
+use crate::io::atomic_write::write_atomically;
 
 /// Header attribute naming the device that rendered the image.
 pub const ATTR_DEVICE: &str = "imsynth.device";
 /// Header attribute naming the device's driver.
 pub const ATTR_DRIVER: &str = "imsynth.driver";
 /// Header attribute with the scene file's hash, `fnv1a64:<16 hex digits>`
-/// (see [`crate::scene::source_hash`]).
+/// (see [`crate::format::source_hash`]).
 pub const ATTR_SCENE_HASH: &str = "imsynth.scene_hash";
 /// Header attribute with the imsynth version that wrote the file.
 pub const ATTR_VERSION: &str = "imsynth.version";

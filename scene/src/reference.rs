@@ -40,16 +40,16 @@ use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_vk::Context;
 use serde::Deserialize;
 
-use crate::cli::{Backend, Renderer};
-use crate::cli_render::Renderers;
 use crate::diff::{
     compare, heat_map, tolerance_channels, write_heat_map_exr, write_heat_map_png, Channel, Diff,
     Tolerances,
 };
 use crate::error::{Error, FileError, SceneFileError};
-use crate::exr_io::{read_exr, write_exr, ExrMetadata, ATTR_SCENE_HASH};
-use crate::image_io::write_png;
-use crate::scene::{line_column, load_scene, Overrides};
+use crate::format::{line_column, load_scene, Overrides};
+use crate::io::exr::{read_exr, write_exr, ExrMetadata, ATTR_SCENE_HASH};
+use crate::io::png::write_png;
+use crate::render::Renderers;
+use crate::render::{Backend, Renderer};
 
 /// The index file of a reference set.
 pub const INDEX_FILE: &str = "index.toml";
@@ -317,7 +317,7 @@ fn write_failure(
 fn selected(all: Vec<ReferenceScene>, only: &[String]) -> Result<Vec<ReferenceScene>, Error> {
     if let Some(unknown) = only.iter().find(|n| !all.iter().any(|s| &s.name == *n)) {
         let names: Vec<&str> = all.iter().map(|s| s.name.as_str()).collect();
-        return Err(Error::Usage(format!(
+        return Err(Error::Request(format!(
             "no reference scene named '{unknown}' (known: {})",
             names.join(", ")
         )));
@@ -343,7 +343,7 @@ pub fn run(
 ) -> Result<Vec<SceneResult>, Error> {
     let scenes = selected(load_index(dir)?, &options.only)?;
     if options.update && options.backend == Some(Backend::Cpu) {
-        return Err(Error::Usage(
+        return Err(Error::Request(
             "references come from the GPU path: refusing to update them from the CPU backend"
                 .into(),
         ));
@@ -353,7 +353,7 @@ pub fn run(
     for scene in scenes {
         let backend = options.backend.unwrap_or(scene.backend);
         if options.update && backend == Backend::Cpu {
-            return Err(Error::Usage(format!(
+            return Err(Error::Request(format!(
                 "scene '{}' asks for the CPU backend: references come from the GPU path, \
                  refusing to update it",
                 scene.name
@@ -502,7 +502,7 @@ mod tests {
         ];
         for (i, (text, fragment)) in cases.iter().enumerate() {
             let e = index_in(&format!("bad{i}"), text).unwrap_err();
-            assert_eq!(e.exit_status().code(), 65, "{e}");
+            assert!(matches!(e, Error::Scene(_)), "bad index data: {e}");
             assert!(e.to_string().contains(fragment), "{e}");
         }
     }

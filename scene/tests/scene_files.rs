@@ -5,8 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, DVec4, Vec3};
-use imsynth::scene::{default_scene, load_scene, parse_scene, Overrides, DEFAULT_SCENE_TOML};
 use imsynth_kernel::shade::{Light, ShadingMode};
+use imsynth_scene::format::{
+    default_scene, load_scene, parse_scene, Overrides, DEFAULT_SCENE_TOML,
+};
 use proptest::prelude::*;
 
 const CAMERA: &str = "[camera]\nlook_at = { eye = [0, 1, 5], target = [0, 0, 0] }\n";
@@ -21,7 +23,7 @@ fn scratch(name: &str) -> PathBuf {
     dir
 }
 
-fn parse(text: &str) -> Result<imsynth::scene::LoadedScene, imsynth::error::SceneFileError> {
+fn parse(text: &str) -> Result<imsynth_scene::format::LoadedScene, imsynth_scene::SceneFileError> {
     parse_scene(
         text,
         Path::new("scene.toml"),
@@ -229,7 +231,7 @@ fn default_scene_text_is_the_built_in_default() {
 
 #[test]
 fn every_shipped_scene_parses() {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
     let mut count = 0;
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();

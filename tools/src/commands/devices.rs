@@ -4,7 +4,7 @@
 
 use imsynth_vk::{list_devices, DeviceInfo, VkError};
 
-use crate::error::Error;
+use imsynth_scene::Error;
 
 /// `bytes` with a binary unit, e.g. `2147483648 (2.0 GiB)`.
 fn size(bytes: u64) -> String {

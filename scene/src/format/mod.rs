@@ -4,7 +4,7 @@
 //! structs of [`file`] (every table `deny_unknown_fields`); the converters (`camera`, `lights`,
 //! `materials`, `objects`) check every value and name the field they reject, and the span tree
 //! places it, so every error reads `file:line:column: field.path: message`. The defaults are
-//! the `DEFAULT_*` constants here and in the converters; `tools/scenes/default.toml` uses most
+//! the `DEFAULT_*` constants here and in the converters; `scenes/default.toml` uses most
 //! of the format.
 
 mod camera;
@@ -38,10 +38,10 @@ use locate::{FieldPath, SpanTree};
 use crate::animate::Animation;
 use crate::error::{Error, FileError, SceneFileError};
 
-/// The built-in default scene (tools/scenes/default.toml): the lab's primitives on a ground
+/// The built-in default scene (scenes/default.toml): the lab's primitives on a ground
 /// box, all three shading modes, ambient, directional, point and spot lights, a perspective
 /// look-at camera.
-pub const DEFAULT_SCENE_TOML: &str = include_str!("../../scenes/default.toml");
+pub const DEFAULT_SCENE_TOML: &str = include_str!("../../../scenes/default.toml");
 /// The name the default scene has in messages.
 pub const DEFAULT_SCENE_NAME: &str = "<built-in>/default.toml";
 /// Image width when `[image] width` is not given.

@@ -36,8 +36,8 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 use imsynth_kernel::mesh::{Mesh, MeshError};
 
-use crate::atomic::write_bytes_atomically;
 use crate::error::FileError;
+use crate::io::atomic_write::write_bytes_atomically;
 
 /// A mesh read from an OBJ file, with what was changed on the way.
 #[derive(Clone, Debug, PartialEq)]
@@ -530,7 +530,7 @@ pub fn to_obj_string(mesh: &Mesh) -> String {
     out
 }
 
-/// Writes [`to_obj_string`] to `path` atomically (DESIGN §7, [`crate::atomic`]): into a
+/// Writes [`to_obj_string`] to `path` atomically (DESIGN §7, [`crate::io::atomic_write`]): into a
 /// temporary file in the same folder, synced, then renamed over `path`.
 ///
 /// # Errors

@@ -15,8 +15,8 @@ use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_kernel::shade::Texture;
 
-use crate::atomic::write_atomically;
 use crate::error::{FileError, ImageIoError};
+use crate::io::atomic_write::write_atomically;
 
 /// sRGB encoding of a linear value in [0, 1] (IEC 61966-2-1):
 /// `12.92 c` below 0.0031308, else `1.055 c^(1/2.4) - 0.055`.

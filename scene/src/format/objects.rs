@@ -269,7 +269,7 @@ fn obj_mesh(
     warnings: &mut Vec<String>,
 ) -> Result<Mesh, Invalid> {
     let resolved = base_dir.join(file);
-    let import = crate::obj::load_obj(&resolved).map_err(|e| Invalid {
+    let import = crate::io::obj::load_obj(&resolved).map_err(|e| Invalid {
         field: path.key("path"),
         message: e.to_string(),
     })?;

@@ -1,13 +1,13 @@
-//! The modelling scene (`tools/scenes/modelling.toml`) uses every modelling object kind; each
+//! The modelling scene (`scenes/modelling.toml`) uses every modelling object kind; each
 //! builds a valid, non-empty mesh, and the whole scene renders on the CPU reference.
 
 use std::path::Path;
 
-use imsynth::scene::{load_scene, Overrides};
+use imsynth_scene::format::{load_scene, Overrides};
 
 #[test]
 fn modelling_scene_builds_every_kind_and_renders() {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/modelling.toml");
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/modelling.toml");
     let text = std::fs::read_to_string(&path).expect("scene file");
     for kind in [
         "terrain",

@@ -5,9 +5,9 @@
 
 use std::path::Path;
 
-use crate::error::Error;
-use crate::obj::{write_obj, ObjError};
-use crate::scene::{parse_scene, Overrides};
+use imsynth_scene::format::{parse_scene, Overrides};
+use imsynth_scene::io::obj::{write_obj, ObjError};
+use imsynth_scene::Error;
 
 /// Name used for the command line in error messages.
 const ORIGIN: &str = "<command line>";
@@ -21,15 +21,15 @@ pub fn object_toml(kind: &str, params: &[String]) -> Result<String, Error> {
     for p in params {
         let (key, value) = p
             .split_once('=')
-            .ok_or_else(|| Error::Usage(format!("parameter '{p}' is not KEY=VALUE")))?;
+            .ok_or_else(|| Error::Request(format!("parameter '{p}' is not KEY=VALUE")))?;
         let key = key.trim();
         if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(Error::Usage(format!(
+            return Err(Error::Request(format!(
                 "parameter name '{key}' is not a field name"
             )));
         }
         if value.contains('\n') {
-            return Err(Error::Usage(format!(
+            return Err(Error::Request(format!(
                 "parameter '{key}' spans several lines"
             )));
         }
@@ -81,7 +81,7 @@ mod tests {
     fn malformed_parameters_are_usage_errors() {
         for bad in ["radius", "=3", "a.b=1", "x=1\n[image]"] {
             assert!(
-                matches!(object_toml("cube", &[bad.into()]), Err(Error::Usage(_))),
+                matches!(object_toml("cube", &[bad.into()]), Err(Error::Request(_))),
                 "{bad}"
             );
         }

@@ -38,9 +38,9 @@ use exr::prelude::SmallVec;
 use imsynth_kernel::framebuffer::Framebuffer;
 use serde::Serialize;
 
-use crate::atomic::write_atomically;
 use crate::error::{FileError, ImageIoError};
-use crate::image_io::write_png;
+use crate::io::atomic_write::write_atomically;
+use crate::io::png::write_png;
 
 /// Default tolerance of every float channel for `imsynth diff`.
 pub const DEFAULT_TOLERANCE: f64 = 1e-5;

@@ -1,20 +1,20 @@
 //! The reference set in tests/reference (DESIGN §9) on lavapipe, validation on: every scene
 //! re-rendered by its renderer matches its reference EXR (integer channels exactly, float
-//! channels within imsynth::reference's tolerances); a perturbed reference fails and leaves
+//! channels within imsynth_scene::reference's tolerances); a perturbed reference fails and leaves
 //! the current image and heat maps in the failures folder; a missing reference fails; the CPU
 //! backend never updates references. `IMSYNTH_UPDATE_REFERENCE=1` rewrites the references and
 //! the texture (never done by a normal run).
 
 use std::path::{Path, PathBuf};
 
-use imsynth::cli::Backend;
-use imsynth::diff::{Channel, ChannelStats, FirstDifference, Pixel};
-use imsynth::exr_io::{read_exr, write_exr, ExrMetadata};
-use imsynth::reference::{run, Outcome, RunOptions, INDEX_FILE};
+use imsynth_scene::diff::{Channel, ChannelStats, FirstDifference, Pixel};
+use imsynth_scene::io::exr::{read_exr, write_exr, ExrMetadata};
+use imsynth_scene::reference::{run, Outcome, RunOptions, INDEX_FILE};
+use imsynth_scene::render::Backend;
 use imsynth_vk::{Context, ContextOptions, Validation};
 
 fn reference_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/reference")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("reference")
 }
 
 fn updating() -> bool {
@@ -217,7 +217,7 @@ fn missing_reference_fails_and_cpu_never_updates() {
         ..cpu
     };
     let e = run(&dir, None, &update, |_| {}).unwrap_err();
-    assert_eq!(e.exit_status().code(), 2, "{e}");
+    assert!(matches!(e, imsynth_scene::Error::Request(_)), "{e}");
     assert!(e.to_string().contains("CPU backend"), "{e}");
     assert!(!dir.join("isometric.exr").exists());
 }
@@ -225,15 +225,15 @@ fn missing_reference_fails_and_cpu_never_updates() {
 #[test]
 fn cpu_reference_renderers_match_the_gpu_references_of_zbuffer_scenes() {
     let dir = reference_dir();
-    let all = imsynth::reference::load_index(&dir).unwrap();
+    let all = imsynth_scene::reference::load_index(&dir).unwrap();
     // Deformed scenes are left out: the GPU deforms in f32 with the driver's sin/cos and the CPU
     // reference in f64, so a few edge pixels change triangle (exactly compared here). The
     // deformed GPU and CPU paths are compared with a tolerance in tests/tests/deformed_render.rs.
     let only: Vec<String> = all
         .iter()
-        .filter(|s| s.renderer == imsynth::cli::Renderer::Zbuffer)
+        .filter(|s| s.renderer == imsynth_scene::render::Renderer::Zbuffer)
         .filter(|s| {
-            let loaded = imsynth::scene::load_scene(&s.scene, &Default::default()).unwrap();
+            let loaded = imsynth_scene::format::load_scene(&s.scene, &Default::default()).unwrap();
             !loaded.animation.is_animated()
         })
         .map(|s| s.name.clone())

@@ -14,14 +14,14 @@ use imsynth_vk::profile::{
 };
 use imsynth_vk::Context;
 
-use crate::animate::{frame_scene, Animation, Deformer};
-use crate::bench_scenes::{bench_deformation, bench_scene, NAMES};
 use crate::cli::{Kernel, ProfileArgs};
-use crate::cli_render::{check_validation, gpu_context, Progress};
-use crate::error::Error;
 use crate::profile_report::{KernelReport, ProfileReport, SceneFacts, SCHEMA_VERSION};
-use crate::scene::{load_scene, Overrides};
+use crate::run::{check_validation, gpu_context, Progress};
 use crate::trace_json::write_trace;
+use imsynth_scene::animate::{frame_scene, Animation, Deformer};
+use imsynth_scene::bench_scenes::{bench_deformation, bench_scene, NAMES};
+use imsynth_scene::format::{load_scene, Overrides};
+use imsynth_scene::Error;
 
 /// A scene to profile, with its animation (still for the built-in scenes).
 struct ProfiledScene {
@@ -48,7 +48,7 @@ fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<ProfiledScene>
     }
     let path = Path::new(given);
     if !path.exists() {
-        return Err(Error::Usage(format!(
+        return Err(Error::Request(format!(
             "'{given}' is neither a built-in scene ({}) nor a scene file",
             NAMES.join(", ")
         )));
@@ -154,12 +154,12 @@ fn profile_one(
 /// GPU failure, or a trace file that cannot be written (74).
 pub fn profile(args: &ProfileArgs) -> Result<(), Error> {
     if args.trace_options.given() && args.kernel != Kernel::Raytrace {
-        return Err(Error::Usage(
+        return Err(Error::Request(
             "--max-depth and --no-shadows only apply to profile raytrace".into(),
         ));
     }
     if args.trace.as_ref().is_some_and(|t| t.file_name().is_none()) {
-        return Err(Error::Usage("--trace must name a file".into()));
+        return Err(Error::Request("--trace must name a file".into()));
     }
     let progress = Progress::new();
     progress.stage("loading the scenes".into());

@@ -9,7 +9,7 @@ use imsynth_kernel::shade::{Material, Texture};
 use super::check::{color, in_range, invalid, positive, to_f32, Invalid};
 use super::file::MaterialEntry;
 use super::locate::FieldPath;
-use crate::image_io::load_texture;
+use crate::io::png::load_texture;
 
 /// The material an object without `material` uses: the one named so, else
 /// `Material::default()`.

@@ -2,7 +2,7 @@
 //! number, so vertex `i` of the output is vertex `i` of the input deformed (what a user
 //! comparing against another tool, or attaching data by vertex index, needs), and faces, `vt`,
 //! groups, materials and comments are copied unchanged. The file is checked by
-//! [`crate::obj::parse_obj`] first.
+//! [`crate::io::obj::parse_obj`] first.
 //!
 //! Normals: a `vn` line is a direction used by face corners, possibly at several positions
 //! with different Jacobians, so each distinct (position, normal) pair of the faces gets its own
@@ -20,7 +20,7 @@ use std::fmt::Write as _;
 use glam::Vec3;
 use imsynth_kernel::mesh::Mesh;
 
-use crate::obj::{element_values, parse_obj, ObjError};
+use crate::io::obj::{element_values, parse_obj, ObjError};
 
 /// The geometry of an OBJ text that deformation changes.
 struct Geometry {

@@ -34,12 +34,13 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::cli::DiffArgs;
-use crate::diff::{
+use crate::exit::ExitStatus;
+use imsynth_scene::diff::{
     compare, heat_map, write_heat_map_exr, write_heat_map_png, Channel, ChannelDiff, ChannelStats,
     Diff, Tolerances,
 };
-use crate::error::{Error, ExitStatus};
-use crate::exr_io::{read_exr, ExrImage, ATTR_DEVICE, ATTR_SCENE_HASH};
+use imsynth_scene::io::exr::{read_exr, ExrImage, ATTR_DEVICE, ATTR_SCENE_HASH};
+use imsynth_scene::Error;
 
 /// The version of the JSON layout in the module docs.
 pub const DIFF_SCHEMA_VERSION: u32 = 1;
@@ -113,7 +114,7 @@ fn tolerances(args: &DiffArgs) -> Result<Tolerances, Error> {
     for arg in &args.tolerances {
         for &c in &arg.channels {
             t.set(c, arg.value)
-                .map_err(|e| Error::Usage(e.to_string()))?;
+                .map_err(|e| Error::Request(e.to_string()))?;
         }
     }
     Ok(t)
@@ -237,7 +238,7 @@ fn write_heat_maps(
         .map_err(|e| Error::Internal(e.to_string()))?;
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
-            .map_err(crate::error::FileError::on("create the folder", dir))?;
+            .map_err(imsynth_scene::FileError::on("create the folder", dir))?;
     }
     let png = out.with_extension("png");
     write_heat_map_exr(out, &heat)?;
@@ -258,7 +259,7 @@ pub fn diff(args: &DiffArgs) -> Result<ExitStatus, Error> {
     let t = tolerances(args)?;
     if let Some(h) = &args.heatmap {
         if !h.extension().is_some_and(|e| e.eq_ignore_ascii_case("exr")) {
-            return Err(Error::Usage(format!(
+            return Err(Error::Request(format!(
                 "--heatmap must name an .exr file, got '{}'",
                 h.display()
             )));

@@ -4,13 +4,13 @@
 use std::path::{Path, PathBuf};
 
 use exr::prelude::WritableImage;
-use imsynth::error::ImageIoError;
-use imsynth::exr_io::{
+use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_scene::io::exr::{
     decode_exr, read_exr, write_exr, ExrMetadata, ATTR_DEVICE, ATTR_DRIVER, ATTR_SCENE_HASH,
     ATTR_VERSION,
 };
-use imsynth::image_io::write_png;
-use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_scene::io::png::write_png;
+use imsynth_scene::ImageIoError;
 use proptest::prelude::*;
 
 fn scratch(name: &str) -> PathBuf {
@@ -210,7 +210,7 @@ fn exr_write_into_missing_folder_fails_and_leaves_nothing() {
 #[test]
 fn exr_write_onto_a_folder_is_refused_and_leaves_nothing() {
     // The target is a folder: refused before anything is written (a folder, device or FIFO is
-    // never replaced; the rename-failure path is tested in `imsynth::atomic`).
+    // never replaced; the rename-failure path is tested in `imsynth_scene::io::atomic_write`).
     let dir = scratch("onto-folder");
     std::fs::create_dir(dir.join("a.exr")).unwrap();
     let e = write_exr(&dir.join("a.exr"), &framebuffer(8, 8, &[5, 6]), &meta()).unwrap_err();

@@ -1,0 +1,8 @@
+//! Files in and out (DESIGN §7): OBJ meshes, the EXR framebuffer with its channels and header
+//! attributes, PNG previews and textures, all written atomically.
+
+pub mod atomic_write;
+pub mod exr;
+pub mod obj;
+pub mod obj_deform;
+pub mod png;

@@ -1,0 +1,9 @@
+//! One module per `imsynth` subcommand.
+
+pub mod deform;
+pub mod devices;
+pub mod diff;
+pub mod mesh;
+pub mod profile;
+pub mod reference;
+pub mod render;
