@@ -1,10 +1,108 @@
 //! What a renderer takes (DESIGN §1): a camera, lights, materials, textures and objects, all
-//! validated. Built by `imsynth::scene` from TOML or by code; both renderers (CPU reference
-//! and GPU kernels) read exactly this.
+//! validated. Built by `imsynth_scene::format` from TOML or by code; both renderers (CPU reference
+//! and GPU kernels) read exactly this. The materials, lights and shading modes are the course's
+//! (IX); their illumination model is [`crate::shade`].
 
 use crate::mesh::Mesh;
-use crate::shade::{Light, Material, ShadingMode, Texture};
 use glam::{DMat4, Vec3};
+
+/// How a surface is shaded (course IX.7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum ShadingMode {
+    /// One intensity per face, from the face normal at the face centroid (IX.7.1.1).
+    Flat,
+    /// Intensities computed at the vertices and interpolated (IX.7.1.3).
+    Gouraud,
+    /// Normals interpolated, intensity per pixel (IX.7.1.4).
+    #[default]
+    Phong,
+}
+
+/// Surface material: colour and the course's coefficients.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    /// Linear RGB base colour (multiplies the ambient and diffuse terms).
+    pub color: Vec3,
+    /// Ambient coefficient Ka.
+    pub ka: f32,
+    /// Diffuse coefficient Kd.
+    pub kd: f32,
+    /// Specular coefficient Ks.
+    pub ks: f32,
+    /// Specular exponent n.
+    pub shininess: f32,
+    /// Index into the scene's textures; the texel (bilinear, repeat) replaces `color`.
+    pub texture: Option<u32>,
+    /// Mirror reflectivity in [0, 1] (ray tracer).
+    pub reflectivity: f32,
+    /// Transparency in [0, 1] (ray tracer).
+    pub transparency: f32,
+    /// Index of refraction (ray tracer).
+    pub ior: f32,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self {
+            color: Vec3::splat(0.8),
+            ka: 0.2,
+            kd: 0.7,
+            ks: 0.3,
+            shininess: 32.0,
+            texture: None,
+            reflectivity: 0.0,
+            transparency: 0.0,
+            ior: 1.5,
+        }
+    }
+}
+
+/// A light source (course IX.3). Colours are linear RGB intensities Ip.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Light {
+    /// Parallel light travelling along `direction` (from the light towards the scene).
+    Directional {
+        /// Travel direction (need not be unit).
+        direction: Vec3,
+        /// Intensity Ip.
+        color: Vec3,
+    },
+    /// Point light with attenuation `1 / (c + l d + q d^2)`, capped at 1.
+    Point {
+        /// World position.
+        position: Vec3,
+        /// Intensity Ip.
+        color: Vec3,
+        /// Constant, linear and quadratic attenuation (c, l, q).
+        attenuation: [f32; 3],
+    },
+    /// Spot light: a point light limited to a cone, with the Warn factor `cos(angle)^exponent`.
+    Spot {
+        /// World position.
+        position: Vec3,
+        /// Cone axis direction (from the light).
+        direction: Vec3,
+        /// Intensity Ip.
+        color: Vec3,
+        /// Constant, linear and quadratic attenuation (c, l, q).
+        attenuation: [f32; 3],
+        /// Half-angle of the cone in radians.
+        cutoff: f32,
+        /// Falloff exponent.
+        exponent: f32,
+    },
+}
+
+/// An RGBA texture in linear colour, row 0 at v = 0 (the top of the image).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Texture {
+    /// Width in texels.
+    pub width: u32,
+    /// Height in texels.
+    pub height: u32,
+    /// Texels, row-major.
+    pub texels: Vec<[f32; 4]>,
+}
 
 /// A camera: world-to-view and view-to-clip (Vulkan clip space) transforms.
 #[derive(Clone, Debug, PartialEq)]

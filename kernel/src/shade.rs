@@ -1,107 +1,13 @@
-//! Local illumination (course IX): materials, lights and the intensity model
-//! `I = Ka*Ia + sum over lights of att * Ip * (Kd * max(0, N.L) + Ks * max(0, R.V)^n)`.
+//! Local illumination and shading (course IX): the intensity model
+//! `I = Ka*Ia + sum over lights of att * Ip * (Kd * max(0, N.L) + Ks * max(0, R.V)^n)` and
+//! [`shade_surface`], the one function both renderers (the z-buffer's resolve stage and the
+//! Whitted ray tracer) call to shade a surface point, flat, Gouraud or Phong. f32 CPU twin of
+//! `shaders/common/shade.glsl` (same names, same operations in the same order).
 
 use glam::Vec3;
 
-/// How a surface is shaded (course IX.7).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
-pub enum ShadingMode {
-    /// One intensity per face, from the face normal at the face centroid (IX.7.1.1).
-    Flat,
-    /// Intensities computed at the vertices and interpolated (IX.7.1.3).
-    Gouraud,
-    /// Normals interpolated, intensity per pixel (IX.7.1.4).
-    #[default]
-    Phong,
-}
-
-/// Surface material: colour and the course's coefficients.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Material {
-    /// Linear RGB base colour (multiplies the ambient and diffuse terms).
-    pub color: Vec3,
-    /// Ambient coefficient Ka.
-    pub ka: f32,
-    /// Diffuse coefficient Kd.
-    pub kd: f32,
-    /// Specular coefficient Ks.
-    pub ks: f32,
-    /// Specular exponent n.
-    pub shininess: f32,
-    /// Index into the scene's textures; the texel (bilinear, repeat) replaces `color`.
-    pub texture: Option<u32>,
-    /// Mirror reflectivity in [0, 1] (ray tracer).
-    pub reflectivity: f32,
-    /// Transparency in [0, 1] (ray tracer).
-    pub transparency: f32,
-    /// Index of refraction (ray tracer).
-    pub ior: f32,
-}
-
-impl Default for Material {
-    fn default() -> Self {
-        Self {
-            color: Vec3::splat(0.8),
-            ka: 0.2,
-            kd: 0.7,
-            ks: 0.3,
-            shininess: 32.0,
-            texture: None,
-            reflectivity: 0.0,
-            transparency: 0.0,
-            ior: 1.5,
-        }
-    }
-}
-
-/// A light source (course IX.3). Colours are linear RGB intensities Ip.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Light {
-    /// Parallel light travelling along `direction` (from the light towards the scene).
-    Directional {
-        /// Travel direction (need not be unit).
-        direction: Vec3,
-        /// Intensity Ip.
-        color: Vec3,
-    },
-    /// Point light with attenuation `1 / (c + l d + q d^2)`, capped at 1.
-    Point {
-        /// World position.
-        position: Vec3,
-        /// Intensity Ip.
-        color: Vec3,
-        /// Constant, linear and quadratic attenuation (c, l, q).
-        attenuation: [f32; 3],
-    },
-    /// Spot light: a point light limited to a cone, with the Warn factor `cos(angle)^exponent`.
-    Spot {
-        /// World position.
-        position: Vec3,
-        /// Cone axis direction (from the light).
-        direction: Vec3,
-        /// Intensity Ip.
-        color: Vec3,
-        /// Constant, linear and quadratic attenuation (c, l, q).
-        attenuation: [f32; 3],
-        /// Half-angle of the cone in radians.
-        cutoff: f32,
-        /// Falloff exponent.
-        exponent: f32,
-    },
-}
-
-/// An RGBA texture in linear colour, row 0 at v = 0 (the top of the image).
-#[derive(Clone, Debug, PartialEq)]
-pub struct Texture {
-    /// Width in texels.
-    pub width: u32,
-    /// Height in texels.
-    pub height: u32,
-    /// Texels, row-major.
-    pub texels: Vec<[f32; 4]>,
-}
-
 use crate::gpu_scene::layout::{light_kind, GpuLight, GpuMaterial};
+use crate::gpu_scene::prepare::SceneView;
 
 /// Lighting at a point, split so textures can modulate it: the shaded colour is
 /// `base * diffuse + specular` (mirrors `shaders/common/shade.glsl`).
@@ -179,27 +85,6 @@ pub fn light_term(light: &GpuLight, m: &GpuMaterial, p: Vec3, n: Vec3, v: Vec3) 
     }
 }
 
-/// The course's local illumination model (IX.4-IX.6):
-/// `I = Ka Ia + sum over lights of att Ip (Kd max(0, N.L) + Ks max(0, R.V)^n)`, the sum of
-/// [`ambient_term`] and every [`light_term`].
-#[must_use]
-pub fn illuminate(
-    ambient: Vec3,
-    lights: &[GpuLight],
-    m: &GpuMaterial,
-    p: Vec3,
-    n: Vec3,
-    v: Vec3,
-) -> Lighting {
-    lights.iter().fold(ambient_term(ambient, m), |acc, light| {
-        let t = light_term(light, m, p, n, v);
-        Lighting {
-            diffuse: acc.diffuse + t.diffuse,
-            specular: acc.specular + t.specular,
-        }
-    })
-}
-
 /// Bilinear texture lookup with repeat at `(u, v)`; texel `(i, j)` has its centre at
 /// `((i + 0.5) / w, (j + 0.5) / h)`, row 0 at v = 0.
 #[must_use]
@@ -229,4 +114,149 @@ pub fn sample_bilinear(
     let top = at(i0, j0) * (1.0 - fx) + at(i1, j0) * fx;
     let bottom = at(i0, j1) * (1.0 - fx) + at(i1, j1) * fx;
     top * (1.0 - fy) + bottom * fy
+}
+
+/// Unit vector towards the viewer at `p`: from `p` to the eye, or the constant direction of a
+/// parallel projection (`eye.w == 0`).
+#[must_use]
+pub fn view_vector(eye: [f32; 4], p: Vec3) -> Vec3 {
+    let e = xyz(eye);
+    if eye[3] == 0.0 {
+        e
+    } else {
+        (e - p).normalize_or_zero()
+    }
+}
+
+/// Where a surface point is seen from: the camera (the z-buffer, and the ray tracer's primary
+/// hits, so both shade a pixel alike) or the origin of a secondary ray with unit direction
+/// `d` (the view vector is then `-d`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Viewer {
+    /// The scene's eye (or parallel viewing direction).
+    Eye,
+    /// A ray travelling along this unit direction.
+    Ray(Vec3),
+}
+
+impl Viewer {
+    /// The unit view vector at `q`.
+    #[must_use]
+    pub fn at(self, eye: [f32; 4], q: Vec3) -> Vec3 {
+        match self {
+            Self::Eye => view_vector(eye, q),
+            Self::Ray(d) => -d,
+        }
+    }
+}
+
+/// A shaded surface point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Shaded {
+    /// The point, interpolated from the triangle's vertices.
+    pub p: Vec3,
+    /// Shading normal, turned towards the viewer.
+    pub normal: Vec3,
+    /// Unit geometric normal of the triangle (as stored, not turned).
+    pub face: Vec3,
+    /// Colour `base * diffuse + specular`, where `base` is the material colour or its texel.
+    pub color: Vec3,
+}
+
+fn interpolate3(v: [Vec3; 3], b: [f32; 3]) -> Vec3 {
+    v[0] * b[0] + v[1] * b[1] + v[2] * b[2]
+}
+
+fn add(a: &mut Lighting, c: Lighting) {
+    a.diffuse += c.diffuse;
+    a.specular += c.specular;
+}
+
+/// Shades triangle `tri` of `scene` at barycentrics `b` (course IX.7): flat (the face normal,
+/// lit at the centroid), Gouraud (each vertex lit, the lighting interpolated) or Phong (the
+/// normal interpolated and lit at the point), as the triangle's `shading` says. The normals
+/// are turned to the viewer's side; a vertex without a normal uses the face normal. A light
+/// contributes only where `reaches(light, p, face)` (the ray tracer's shadow ray from the hit
+/// point `p`; always true for the z-buffer), and is asked only when its term is not zero.
+pub fn shade_surface(
+    scene: &SceneView<'_>,
+    tri: u32,
+    b: [f32; 3],
+    viewer: Viewer,
+    mut reaches: impl FnMut(&GpuLight, Vec3, Vec3) -> bool,
+) -> Shaded {
+    let f = scene.params;
+    let idx = scene.triangle(tri);
+    let pos = idx.map(|i| scene.position(i));
+    let nrm = idx.map(|i| scene.normal(i));
+    let info = &scene.tris[tri as usize];
+    let material = &scene.materials[info.material as usize];
+    let ambient = xyz(f.ambient);
+    let view = |q: Vec3| viewer.at(f.eye, q);
+    let p = interpolate3(pos, b);
+    let face = xyz(info.face_normal);
+    let sign = if face.dot(view(p)) < 0.0 { -1.0 } else { 1.0 };
+    let smooth = || {
+        let n = interpolate3(nrm, b).normalize_or_zero();
+        if n == Vec3::ZERO {
+            face * sign
+        } else {
+            n * sign
+        }
+    };
+    // The lighting at `q` with normal `n`: the ambient term and every light that reaches `p`.
+    let mut lit_at = |q: Vec3, n: Vec3| {
+        let mut acc = ambient_term(ambient, material);
+        for light in scene.lights {
+            let c = light_term(light, material, q, n, view(q));
+            if c != Lighting::default() && reaches(light, p, face) {
+                add(&mut acc, c);
+            }
+        }
+        acc
+    };
+    let (lighting, normal) = match info.shading {
+        0 => {
+            let centroid = (pos[0] + pos[1] + pos[2]) * (1.0 / 3.0);
+            let n = face * sign;
+            (lit_at(centroid, n), n)
+        }
+        1 => {
+            let vn = |i: usize| if nrm[i] == Vec3::ZERO { face } else { nrm[i] } * sign;
+            let mut acc = [0, 1, 2].map(|_| ambient_term(ambient, material));
+            for light in scene.lights {
+                let c = [0, 1, 2].map(|i| light_term(light, material, pos[i], vn(i), view(pos[i])));
+                if c.iter().any(|l| *l != Lighting::default()) && reaches(light, p, face) {
+                    for i in 0..3 {
+                        add(&mut acc[i], c[i]);
+                    }
+                }
+            }
+            (Lighting::blend(acc, b), smooth())
+        }
+        _ => {
+            let n = smooth();
+            (lit_at(p, n), n)
+        }
+    };
+    let base = if material.has_texture != 0 {
+        let uv = idx.map(|i| scene.uv(i));
+        let st = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
+        sample_bilinear(
+            scene.texels,
+            material.tex_offset,
+            material.tex_width,
+            material.tex_height,
+            st.x,
+            st.y,
+        )
+    } else {
+        xyz(material.color)
+    };
+    Shaded {
+        p,
+        normal,
+        face,
+        color: base * lighting.diffuse + lighting.specular,
+    }
 }

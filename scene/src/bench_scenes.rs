@@ -12,7 +12,7 @@ use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::perspective_fov;
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode};
+use imsynth_kernel::scene::{Light, Material, ShadingMode};
 
 /// Names accepted by [`bench_scene`].
 pub const NAMES: [&str; 2] = ["small", "large"];

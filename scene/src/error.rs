@@ -9,7 +9,7 @@ use imsynth_kernel::deform::DeformError;
 use imsynth_kernel::scene::SceneError;
 use imsynth_vk::VkError;
 
-use crate::io::obj::ObjError;
+use imsynth_kernel::mesh::MeshError;
 
 /// A file operation that failed, with the file and the action.
 #[derive(Debug, thiserror::Error)]
@@ -84,6 +84,42 @@ pub enum ImageIoError {
         path: PathBuf,
         /// Why.
         reason: String,
+    },
+}
+
+/// Why an OBJ file could not be read or written.
+#[derive(Debug, thiserror::Error)]
+pub enum ObjError {
+    /// Reading or writing the file failed (the action, the path and the OS error).
+    #[error(transparent)]
+    Io(#[from] FileError),
+    /// `tobj` rejected the text.
+    #[error("{file}: OBJ parse error: {source}")]
+    Parse {
+        /// The file (or origin name).
+        file: String,
+        /// `tobj`'s error.
+        #[source]
+        source: tobj::LoadError,
+    },
+    /// The text parses but its data is unusable.
+    #[error("{file}: {location}: {what}")]
+    InvalidData {
+        /// The file (or origin name).
+        file: String,
+        /// What is wrong.
+        what: String,
+        /// Where: `line N`, `byte N` or `whole file`.
+        location: String,
+    },
+    /// The mesh read or to be written does not pass [`Mesh::validate`].
+    #[error("{file}: invalid mesh: {source}")]
+    InvalidMesh {
+        /// The file (or origin name).
+        file: String,
+        /// The mesh's defect.
+        #[source]
+        source: MeshError,
     },
 }
 

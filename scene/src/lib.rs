@@ -17,5 +17,4 @@ pub mod io;
 pub mod reference;
 pub mod render;
 
-pub use error::{Error, FileError, ImageIoError, SceneFileError};
-pub use io::obj::ObjError;
+pub use error::{Error, FileError, ImageIoError, ObjError, SceneFileError};

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use glam::{DVec3, DVec4, Vec3};
-use imsynth_kernel::shade::{Light, ShadingMode};
+use imsynth_kernel::scene::{Light, ShadingMode};
 use imsynth_scene::format::{
     default_scene, load_scene, parse_scene, Overrides, DEFAULT_SCENE_TOML,
 };

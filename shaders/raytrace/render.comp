@@ -12,7 +12,7 @@
 
 layout(local_size_x = 8, local_size_y = 8) in;
 
-layout(std430, binding = 0) readonly buffer Frame { SceneParams scene_frame; };
+layout(std430, binding = 0) readonly buffer Scene { SceneParams scene; };
 layout(std430, binding = 1) readonly buffer Params { TraceParams params; };
 layout(std430, binding = 4) readonly buffer Positions { float positions[]; };
 layout(std430, binding = 5) readonly buffer Normals { float normals[]; };
@@ -21,7 +21,7 @@ layout(std430, binding = 7) readonly buffer Indices { uint indices[]; };
 layout(std430, binding = 8) readonly buffer Tris { TriInfo tris[]; };
 layout(std430, binding = 9) readonly buffer Materials { GpuMaterial materials[]; };
 layout(std430, binding = 10) readonly buffer RtMaterials { RtMaterial rt_materials[]; };
-layout(std430, binding = 11) readonly buffer Lights { GpuLight scene_lights[]; };
+layout(std430, binding = 11) readonly buffer Lights { GpuLight lights[]; };
 layout(std430, binding = 12) readonly buffer Texels { vec4 texels[]; };
 layout(std430, binding = 13) writeonly buffer OutColor { vec4 out_color[]; };
 layout(std430, binding = 14) writeonly buffer OutNormalDepth { vec4 out_normal_depth[]; };
@@ -32,18 +32,9 @@ layout(std430, binding = 15) writeonly buffer OutIds { uvec2 out_ids[]; };
 const uint MAX_TRACE_DEPTH = 8u;
 const uint RAY_STACK = MAX_TRACE_DEPTH + 1u;
 
-bool is_zero(Lighting l) {
-    return all(equal(l.diffuse, vec3(0.0))) && all(equal(l.specular, vec3(0.0)));
-}
-
-void add(inout Lighting a, Lighting c) {
-    a.diffuse += c.diffuse;
-    a.specular += c.specular;
-}
-
 Ray camera_ray(uint x, uint y) {
-    precise float px = (float(x) + 0.5) * (2.0 / float(scene_frame.width)) - 1.0;
-    precise float py = (float(y) + 0.5) * (2.0 / float(scene_frame.height)) - 1.0;
+    precise float px = (float(x) + 0.5) * (2.0 / float(scene.width)) - 1.0;
+    precise float py = (float(y) + 0.5) * (2.0 / float(scene.height)) - 1.0;
     vec4 near_p = mat_mul(params.inv_view_proj, vec4(px, py, 0.0, 1.0));
     vec4 far_p = mat_mul(params.inv_view_proj, vec4(px, py, 1.0, 1.0));
     precise vec3 o = near_p.xyz / near_p.w;
@@ -83,91 +74,9 @@ Ray shadow_ray(vec3 p, vec3 face, GpuLight light) {
     return Ray(o, 0.0, d, 1.0);
 }
 
-bool visible(vec3 p, vec3 face, uint k) {
-    return params.shadows == 0u || !occluded(shadow_ray(p, face, scene_lights[k]));
-}
-
-Lighting lighting_at(GpuMaterial m, vec3 q, vec3 n, vec3 v, vec3 p, vec3 face) {
-    Lighting acc = ambient_term(m, scene_frame.ambient.xyz);
-    for (uint k = 0u; k < scene_frame.light_count; ++k) {
-        Lighting c = light_term(scene_lights[k], m, q, n, v);
-        if (!is_zero(c) && visible(p, face, k)) {
-            add(acc, c);
-        }
-    }
-    return acc;
-}
-
-vec3 vec3_at(uint i) { return vec3(positions[3 * i], positions[3 * i + 1], positions[3 * i + 2]); }
-vec3 normal_at(uint i) { return vec3(normals[3 * i], normals[3 * i + 1], normals[3 * i + 2]); }
-vec2 uv_at(uint i) { return vec2(uvs[2 * i], uvs[2 * i + 1]); }
-
-struct Surface {
-    vec3 p;
-    vec3 normal;
-    vec3 face;
-    vec3 local;
-};
-
-vec3 view_at(bool primary, vec3 d, vec3 q) {
-    return primary ? view_vector(scene_frame.eye, q) : -d;
-}
-
-Surface shade_surface(Hit hit, vec3 d, bool primary) {
-    uint t = hit.tri;
-    uvec3 idx = uvec3(indices[3 * t], indices[3 * t + 1], indices[3 * t + 2]);
-    precise float b0 = 1.0 - hit.u - hit.v;
-    vec3 b = vec3(b0, hit.u, hit.v);
-    vec3 pos0 = vec3_at(idx.x), pos1 = vec3_at(idx.y), pos2 = vec3_at(idx.z);
-    vec3 n0 = normal_at(idx.x), n1 = normal_at(idx.y), n2 = normal_at(idx.z);
-    TriInfo info = tris[t];
-    GpuMaterial material = materials[info.material];
-    vec3 p = pos0 * b.x + pos1 * b.y + pos2 * b.z;
-    vec3 face = info.face_normal.xyz;
-    float s = dot(face, view_at(primary, d, p)) < 0.0 ? -1.0 : 1.0;
-    vec3 smooth_n = normalize_or_zero(n0 * b.x + n1 * b.y + n2 * b.z);
-    smooth_n = (smooth_n == vec3(0.0) ? face : smooth_n) * s;
-    Lighting lit;
-    vec3 normal;
-    if (info.shading == 0u) {
-        vec3 face_mid = (pos0 + pos1 + pos2) * (1.0 / 3.0);
-        normal = face * s;
-        lit = lighting_at(material, face_mid, normal, view_at(primary, d, face_mid), p, face);
-    } else if (info.shading == 1u) {
-        vec3 vn0 = (n0 == vec3(0.0) ? face : n0) * s;
-        vec3 vn1 = (n1 == vec3(0.0) ? face : n1) * s;
-        vec3 vn2 = (n2 == vec3(0.0) ? face : n2) * s;
-        Lighting l0 = ambient_term(material, scene_frame.ambient.xyz);
-        Lighting l1 = l0;
-        Lighting l2 = l0;
-        for (uint k = 0u; k < scene_frame.light_count; ++k) {
-            Lighting c0 = light_term(scene_lights[k], material, pos0, vn0, view_at(primary, d, pos0));
-            Lighting c1 = light_term(scene_lights[k], material, pos1, vn1, view_at(primary, d, pos1));
-            Lighting c2 = light_term(scene_lights[k], material, pos2, vn2, view_at(primary, d, pos2));
-            if (!(is_zero(c0) && is_zero(c1) && is_zero(c2)) && visible(p, face, k)) {
-                add(l0, c0);
-                add(l1, c1);
-                add(l2, c2);
-            }
-        }
-        lit.diffuse = l0.diffuse * b.x + l1.diffuse * b.y + l2.diffuse * b.z;
-        lit.specular = l0.specular * b.x + l1.specular * b.y + l2.specular * b.z;
-        normal = smooth_n;
-    } else {
-        normal = smooth_n;
-        lit = lighting_at(material, p, normal, view_at(primary, d, p), p, face);
-    }
-    vec3 base = material.color.xyz;
-    if (material.has_texture != 0u) {
-        vec2 st = uv_at(idx.x) * b.x + uv_at(idx.y) * b.y + uv_at(idx.z) * b.z;
-        base = sample_bilinear(material.tex_offset, material.tex_width, material.tex_height, st.x, st.y);
-    }
-    Surface srf;
-    srf.p = p;
-    srf.normal = normal;
-    srf.face = face;
-    srf.local = base * lit.diffuse + lit.specular;
-    return srf;
+// A light reaches a hit point where its shadow ray is clear.
+bool light_reaches(GpuLight light, vec3 p, vec3 face) {
+    return params.shadows == 0u || !occluded(shadow_ray(p, face, light));
 }
 
 // Exact unpolarised Fresnel reflectance; refracted direction in `refracted` unless total
@@ -191,19 +100,19 @@ bool fresnel_refract(vec3 d, vec3 n, float eta, out float fr, out vec3 refracted
 
 void main() {
     uvec2 pix = gl_GlobalInvocationID.xy;
-    if (pix.x >= scene_frame.width || pix.y >= scene_frame.height) {
+    if (pix.x >= scene.width || pix.y >= scene.height) {
         return;
     }
-    uint i = pix.y * scene_frame.width + pix.x;
+    uint i = pix.y * scene.width + pix.x;
     Ray ray0 = camera_ray(pix.x, pix.y);
-    Hit hit0 = closest_hit(ray0, scene_frame.cull_backfaces != 0u);
+    Hit hit0 = closest_hit(ray0, scene.cull_backfaces != 0u);
     if (hit0.tri == NO_HIT) {
-        out_color[i] = scene_frame.background;
+        out_color[i] = scene.background;
         out_normal_depth[i] = vec4(0.0, 0.0, 0.0, infinity());
         out_ids[i] = uvec2(0u);
         return;
     }
-    vec3 background = scene_frame.background.xyz;
+    vec3 background = scene.background.xyz;
     Ray stack_ray[RAY_STACK];
     vec3 stack_weight[RAY_STACK];
     uint stack_depth[RAY_STACK];
@@ -226,9 +135,9 @@ void main() {
             color += weight * background;
             continue;
         }
-        Surface s = shade_surface(hit, d, primary);
+        Shaded s = shade_surface(hit.tri, vec3(1.0 - hit.u - hit.v, hit.u, hit.v), primary, d);
         if (primary) {
-            vec4 view_p = mat_mul(scene_frame.view, vec4(s.p, 1.0));
+            vec4 view_p = mat_mul(scene.view, vec4(s.p, 1.0));
             normal_depth = vec4(s.normal, -view_p.z);
             ids = uvec2(tris[hit.tri].object + 1u, hit.tri + 1u);
             primary = false;
@@ -237,7 +146,7 @@ void main() {
         float kr = m.reflectivity;
         float kt = m.transparency;
         precise float local_w = (1.0 - kr) - kt;
-        color += weight * (s.local * local_w);
+        color += weight * (s.color * local_w);
         if (depth >= params.max_depth || (kr <= 0.0 && kt <= 0.0)) {
             continue;
         }

@@ -52,7 +52,7 @@ use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::Mesh;
 use imsynth_kernel::projection::perspective_fov;
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode};
+use imsynth_kernel::scene::{Light, Material, ShadingMode};
 
 /// A perspective look-at camera with a vertical field of view in degrees.
 #[must_use]

@@ -9,7 +9,7 @@ use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, ResolvedStack};
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
 use imsynth_kernel::scene::Scene;
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
 use imsynth_vk::deform::DeformStage;
 use imsynth_vk::zbuffer::ZBuffer;

@@ -5,7 +5,7 @@
 use glam::DVec3;
 use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::sphere;
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
 use imsynth_vk::driver_raster::DriverRaster;
 use imsynth_vk::zbuffer::ZBuffer;

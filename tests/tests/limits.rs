@@ -2,7 +2,7 @@
 //! allocated; nothing is clipped silently.
 
 use glam::{DVec3, Vec3};
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::{
     assert_no_validation_messages, gpu_context, perspective_camera, scene_with, triangle_soup,
 };

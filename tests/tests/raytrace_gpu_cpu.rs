@@ -21,7 +21,7 @@ use imsynth_kernel::raytrace::{
     self, closest_hit, occluded, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode, Texture};
+use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{
     assert_no_validation_messages, gpu_context, perspective_camera, triangle_soup,
 };

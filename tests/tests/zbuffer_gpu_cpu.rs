@@ -7,7 +7,7 @@ use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::{self as proj, OrthoView, ViewBox};
 use imsynth_kernel::scene::{Camera, Scene};
-use imsynth_kernel::shade::{Material, ShadingMode, Texture};
+use imsynth_kernel::scene::{Material, ShadingMode, Texture};
 use imsynth_kernel::zbuffer::coverage::cover;
 use imsynth_kernel::zbuffer::layout::SetupTri;
 use imsynth_kernel::zbuffer::render_stages;

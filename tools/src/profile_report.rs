@@ -67,8 +67,6 @@ use imsynth_vk::profile::{
 use imsynth_vk::{DeviceInfo, DispatchTime};
 use serde::Serialize;
 
-use crate::cli::Kernel;
-
 /// The version of the JSON layout described in the module docs.
 pub const SCHEMA_VERSION: u32 = 1;
 
@@ -353,9 +351,9 @@ fn compute(runs: &[Vec<DispatchTime>], category: &'static str) -> Phase {
 }
 
 impl KernelReport {
-    fn base(kernel: Kernel, scene: &SceneFacts, triangles: u64, s: &[StageStats]) -> Self {
+    fn base(kernel: &'static str, scene: &SceneFacts, triangles: u64, s: &[StageStats]) -> Self {
         Self {
-            kernel: kernel.name(),
+            kernel,
             scene: scene.name.clone(),
             width: scene.width,
             height: scene.height,
@@ -374,7 +372,7 @@ impl KernelReport {
     /// The report of a z-buffer profile.
     #[must_use]
     pub fn zbuffer(scene: &SceneFacts, p: &ZBufferProfile) -> Self {
-        let mut r = Self::base(Kernel::Zbuffer, scene, p.triangles, &p.stages);
+        let mut r = Self::base("zbuffer", scene, p.triangles, &p.stages);
         let t = total_median(&p.stages);
         r.throughput = vec![
             Throughput::new("triangles", "Mtriangles/s", p.triangles, t),
@@ -418,7 +416,7 @@ impl KernelReport {
     /// The report of a ray-tracer profile traced with `max_depth` and `shadows`.
     #[must_use]
     pub fn raytrace(scene: &SceneFacts, p: &RayTraceProfile, max_depth: u32) -> Self {
-        let mut r = Self::base(Kernel::Raytrace, scene, p.triangles, &p.stages);
+        let mut r = Self::base("raytrace", scene, p.triangles, &p.stages);
         r.throughput = vec![Throughput::new(
             "pixels",
             "Mpixels/s",
@@ -457,7 +455,7 @@ impl KernelReport {
     /// The report of a deformation profile.
     #[must_use]
     pub fn deform(scene: &SceneFacts, triangles: u64, p: &DeformProfile) -> Self {
-        let mut r = Self::base(Kernel::Deform, scene, triangles, &p.stages);
+        let mut r = Self::base("deform", scene, triangles, &p.stages);
         r.vertices = p.vertices;
         r.throughput = vec![Throughput::new(
             "vertices",

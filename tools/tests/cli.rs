@@ -269,7 +269,8 @@ fn render_tiny(renderer: &str, backend: &str, extra: &[&str], env: &[(&str, &str
 fn cpu_render_of_tiny_scene_writes_exr_with_all_channels() {
     let run = render_tiny("zbuffer", "cpu", &[], &[]);
     assert!(
-        run.stdout.contains("CPU reference (imsynth-kernel zbuffer)"),
+        run.stdout
+            .contains("CPU reference (imsynth-kernel zbuffer)"),
         "{}",
         run.stdout
     );
@@ -291,7 +292,8 @@ fn cpu_ray_trace_of_tiny_scene_writes_exr_with_all_channels() {
     let options = ["--max-depth", "2", "--no-shadows"];
     let run = render_tiny("raytrace", "cpu", &options, &[]);
     assert!(
-        run.stdout.contains("CPU reference (imsynth-kernel raytrace)"),
+        run.stdout
+            .contains("CPU reference (imsynth-kernel raytrace)"),
         "{}",
         run.stdout
     );

@@ -15,7 +15,7 @@ use imsynth_kernel::raytrace::{
     closest_hit, occluded, prepare, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode};
+use imsynth_kernel::scene::{Light, Material, ShadingMode};
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::{Context, ContextOptions};
 use rayon::prelude::*;

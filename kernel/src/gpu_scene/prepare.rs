@@ -3,9 +3,9 @@
 //! lights, texels and the frame constants. CPU-only; the GPU path uploads the result.
 
 use super::layout::{light_kind, GpuLight, GpuMaterial, Mat4Columns, SceneParams, TriInfo};
+use crate::scene::{Light, ShadingMode};
 use crate::scene::{Scene, SceneError};
-use crate::shade::{Light, ShadingMode};
-use glam::{DMat4, DVec4, Vec3};
+use glam::{DMat4, DVec4, Vec2, Vec3};
 
 /// Guard-band pixel extent: fixed-point coordinates stay within +-2^15 pixels, so 24.8
 /// fixed point fits i32 and edge functions fit i64 with room to spare.
@@ -32,6 +32,82 @@ pub struct Prepared {
     pub lights: Vec<GpuLight>,
     /// All textures' texels, concatenated (at least one texel so the buffer is never empty).
     pub texels: Vec<[f32; 4]>,
+}
+
+/// A prepared scene's arrays as both renderers bind them (the first bindings of
+/// `shaders/zbuffer/resolve.comp` and `shaders/raytrace/render.comp`), borrowed.
+#[derive(Clone, Copy, Debug)]
+pub struct SceneView<'a> {
+    /// Per-image constants.
+    pub params: &'a SceneParams,
+    /// World positions, xyz packed.
+    pub positions: &'a [f32],
+    /// World unit normals, xyz packed.
+    pub normals: &'a [f32],
+    /// Texture coordinates, uv packed.
+    pub uvs: &'a [f32],
+    /// Three vertex indices per triangle.
+    pub indices: &'a [u32],
+    /// Per-triangle data.
+    pub tris: &'a [TriInfo],
+    /// Materials.
+    pub materials: &'a [GpuMaterial],
+    /// Lights.
+    pub lights: &'a [GpuLight],
+    /// Texels of every texture.
+    pub texels: &'a [[f32; 4]],
+}
+
+impl SceneView<'_> {
+    /// The vertex indices of triangle `tri`.
+    #[must_use]
+    pub fn triangle(&self, tri: u32) -> [u32; 3] {
+        let t = 3 * tri as usize;
+        [self.indices[t], self.indices[t + 1], self.indices[t + 2]]
+    }
+
+    /// The world position of vertex `i`.
+    #[must_use]
+    pub fn position(&self, i: u32) -> Vec3 {
+        let i = 3 * i as usize;
+        Vec3::new(
+            self.positions[i],
+            self.positions[i + 1],
+            self.positions[i + 2],
+        )
+    }
+
+    /// The world normal of vertex `i` (zero where the mesh has none).
+    #[must_use]
+    pub fn normal(&self, i: u32) -> Vec3 {
+        let i = 3 * i as usize;
+        Vec3::new(self.normals[i], self.normals[i + 1], self.normals[i + 2])
+    }
+
+    /// The texture coordinates of vertex `i`.
+    #[must_use]
+    pub fn uv(&self, i: u32) -> Vec2 {
+        let i = 2 * i as usize;
+        Vec2::new(self.uvs[i], self.uvs[i + 1])
+    }
+}
+
+impl Prepared {
+    /// The arrays both renderers read.
+    #[must_use]
+    pub fn view(&self) -> SceneView<'_> {
+        SceneView {
+            params: &self.params,
+            positions: &self.positions,
+            normals: &self.normals,
+            uvs: &self.uvs,
+            indices: &self.indices,
+            tris: &self.tris,
+            materials: &self.materials,
+            lights: &self.lights,
+            texels: &self.texels,
+        }
+    }
 }
 
 /// Column-major f32 copy of a matrix (rounded once).

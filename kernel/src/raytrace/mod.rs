@@ -91,7 +91,7 @@ pub struct TraceScene {
     pub params: TraceParams,
 }
 
-fn rt_material(index: usize, m: &crate::shade::Material) -> Result<RtMaterial, TraceError> {
+fn rt_material(index: usize, m: &crate::scene::Material) -> Result<RtMaterial, TraceError> {
     let bad = |reason: String| Err(TraceError::Material { index, reason });
     let unit = |v: f32| (0.0..=1.0).contains(&v);
     if !unit(m.reflectivity) || !unit(m.transparency) {
@@ -209,20 +209,11 @@ impl TraceScene {
     /// Everything the per-pixel kernel reads.
     #[must_use]
     pub fn inputs(&self) -> TraceInputs<'_> {
-        let p = &self.prepared;
         TraceInputs {
-            scene: &p.params,
+            scene: self.prepared.view(),
             params: &self.params,
             accel: self.accel(),
-            positions: &p.positions,
-            normals: &p.normals,
-            uvs: &p.uvs,
-            indices: &p.indices,
-            tris: &p.tris,
-            materials: &p.materials,
             rt_materials: &self.materials,
-            lights: &p.lights,
-            texels: &p.texels,
         }
     }
 

@@ -46,11 +46,11 @@
 
 use super::intersect::{closest_hit, occluded, Accel};
 use super::layout::{Hit, Ray, RtMaterial, TraceParams, NO_HIT};
-use crate::gpu_scene::layout::{light_kind, GpuLight, GpuMaterial, SceneParams, TriInfo};
-use crate::shade::{ambient_term, light_term, sample_bilinear, Lighting};
-use crate::zbuffer::resolve::view_vector;
+use crate::gpu_scene::layout::{light_kind, GpuLight, SceneParams};
+use crate::gpu_scene::prepare::SceneView;
+use crate::shade::{shade_surface, Shaded, Viewer};
 use crate::zbuffer::vertex::mat_mul;
-use glam::{Vec2, Vec3};
+use glam::Vec3;
 
 /// Largest `max_depth` (bounces after the primary hit) the fixed stack supports.
 pub const MAX_TRACE_DEPTH: u32 = 8;
@@ -61,30 +61,14 @@ const RAY_STACK: usize = MAX_TRACE_DEPTH as usize + 1;
 /// Everything `render.comp` binds.
 #[derive(Clone, Copy, Debug)]
 pub struct TraceInputs<'a> {
-    /// Frame constants (the z-buffer's).
-    pub scene: &'a SceneParams,
+    /// The prepared scene (the z-buffer's).
+    pub scene: SceneView<'a>,
     /// Ray-tracing constants.
     pub params: &'a TraceParams,
     /// BVH and triangles.
     pub accel: Accel<'a>,
-    /// World positions, xyz packed.
-    pub positions: &'a [f32],
-    /// World normals, xyz packed.
-    pub normals: &'a [f32],
-    /// uvs, packed.
-    pub uvs: &'a [f32],
-    /// Three vertex indices per triangle.
-    pub indices: &'a [u32],
-    /// Per-triangle data.
-    pub tris: &'a [TriInfo],
-    /// Materials.
-    pub materials: &'a [GpuMaterial],
-    /// Ray-tracing materials (same index).
+    /// Ray-tracing materials (same index as the scene's materials).
     pub rt_materials: &'a [RtMaterial],
-    /// Lights.
-    pub lights: &'a [GpuLight],
-    /// Texels.
-    pub texels: &'a [[f32; 4]],
 }
 
 /// One traced pixel: the framebuffer channels.
@@ -104,20 +88,6 @@ pub struct TracedPixel {
 
 fn xyz(v: [f32; 4]) -> Vec3 {
     Vec3::new(v[0], v[1], v[2])
-}
-
-fn vec3_at(data: &[f32], i: u32) -> Vec3 {
-    let i = 3 * i as usize;
-    Vec3::new(data[i], data[i + 1], data[i + 2])
-}
-
-fn vec2_at(data: &[f32], i: u32) -> Vec2 {
-    let i = 2 * i as usize;
-    Vec2::new(data[i], data[i + 1])
-}
-
-fn interpolate3(v: [Vec3; 3], b: [f32; 3]) -> Vec3 {
-    v[0] * b[0] + v[1] * b[1] + v[2] * b[2]
 }
 
 /// The primary ray of pixel `(x, y)`: near and far points of its centre unprojected.
@@ -199,121 +169,15 @@ fn visible(inp: &TraceInputs<'_>, p: Vec3, face: Vec3, light: &GpuLight) -> bool
     inp.params.shadows == 0 || !occluded(&inp.accel, &shadow_ray(p, face, light))
 }
 
-fn add(a: &mut Lighting, c: Lighting) {
-    a.diffuse += c.diffuse;
-    a.specular += c.specular;
-}
-
-/// Lighting at one point `q` with normal `n` and view vector `v`, lights occluded from the hit
-/// point `p` left out (flat and Phong).
-fn lighting_at(
-    inp: &TraceInputs<'_>,
-    m: &GpuMaterial,
-    q: Vec3,
-    n: Vec3,
-    v: Vec3,
-    p: Vec3,
-    face: Vec3,
-) -> Lighting {
-    let ambient = xyz(inp.scene.ambient);
-    let mut acc = ambient_term(ambient, m);
-    for light in inp.lights {
-        let c = light_term(light, m, q, n, v);
-        if c != Lighting::default() && visible(inp, p, face, light) {
-            add(&mut acc, c);
-        }
-    }
-    acc
-}
-
-/// A shaded surface point.
-#[derive(Clone, Copy, Debug)]
-struct Surface {
-    /// Hit point.
-    p: Vec3,
-    /// Shading normal, facing the incoming ray's side.
-    normal: Vec3,
-    /// Unit geometric (outward) normal.
-    face: Vec3,
-    /// Local colour `base * diffuse + specular`.
-    local: Vec3,
-}
-
-/// Shades `hit` of a ray with unit direction `d`; `primary` selects the z-buffer's view vector
-/// (towards the eye) over `-d`.
-fn shade_surface(inp: &TraceInputs<'_>, hit: &Hit, d: Vec3, primary: bool) -> Surface {
-    let f = inp.scene;
-    let t = hit.tri as usize;
-    let idx = [
-        inp.indices[3 * t],
-        inp.indices[3 * t + 1],
-        inp.indices[3 * t + 2],
-    ];
+/// Shades `hit` of a ray with unit direction `d` ([`shade_surface`]): primary hits are seen
+/// from the eye, as the z-buffer sees them, secondary hits from the ray; a light counts where
+/// its shadow ray is clear.
+fn shade_hit(inp: &TraceInputs<'_>, hit: &Hit, d: Vec3, primary: bool) -> Shaded {
+    let viewer = if primary { Viewer::Eye } else { Viewer::Ray(d) };
     let b = [1.0 - hit.u - hit.v, hit.u, hit.v];
-    let pos = idx.map(|i| vec3_at(inp.positions, i));
-    let nrm = idx.map(|i| vec3_at(inp.normals, i));
-    let uv = idx.map(|i| vec2_at(inp.uvs, i));
-    let info = &inp.tris[t];
-    let material = &inp.materials[info.material as usize];
-    let view = |q: Vec3| if primary { view_vector(f.eye, q) } else { -d };
-    let p = interpolate3(pos, b);
-    let face = xyz(info.face_normal);
-    let sign = if face.dot(view(p)) < 0.0 { -1.0 } else { 1.0 };
-    let smooth = || {
-        let n = interpolate3(nrm, b).normalize_or_zero();
-        if n == Vec3::ZERO {
-            face * sign
-        } else {
-            n * sign
-        }
-    };
-    let (lighting, normal) = match info.shading {
-        0 => {
-            let centroid = (pos[0] + pos[1] + pos[2]) * (1.0 / 3.0);
-            let n = face * sign;
-            (
-                lighting_at(inp, material, centroid, n, view(centroid), p, face),
-                n,
-            )
-        }
-        1 => {
-            let ambient = xyz(f.ambient);
-            let vn = |i: usize| if nrm[i] == Vec3::ZERO { face } else { nrm[i] } * sign;
-            let mut acc = [0, 1, 2].map(|_| ambient_term(ambient, material));
-            for light in inp.lights {
-                let c = [0, 1, 2].map(|i| light_term(light, material, pos[i], vn(i), view(pos[i])));
-                if c.iter().any(|l| *l != Lighting::default()) && visible(inp, p, face, light) {
-                    for i in 0..3 {
-                        add(&mut acc[i], c[i]);
-                    }
-                }
-            }
-            (Lighting::blend(acc, b), smooth())
-        }
-        _ => {
-            let n = smooth();
-            (lighting_at(inp, material, p, n, view(p), p, face), n)
-        }
-    };
-    let base = if material.has_texture != 0 {
-        let st = uv[0] * b[0] + uv[1] * b[1] + uv[2] * b[2];
-        sample_bilinear(
-            inp.texels,
-            material.tex_offset,
-            material.tex_width,
-            material.tex_height,
-            st.x,
-            st.y,
-        )
-    } else {
-        xyz(material.color)
-    };
-    Surface {
-        p,
-        normal,
-        face,
-        local: base * lighting.diffuse + lighting.specular,
-    }
+    shade_surface(&inp.scene, hit.tri, b, viewer, |light, p, face| {
+        visible(inp, p, face, light)
+    })
 }
 
 /// Exact unpolarised Fresnel reflectance and the refracted direction of unit `d` at unit normal
@@ -343,7 +207,7 @@ struct Pending {
 /// Traces pixel `(x, y)`.
 #[must_use]
 pub fn trace_pixel(inp: &TraceInputs<'_>, x: u32, y: u32) -> TracedPixel {
-    let f = inp.scene;
+    let f = inp.scene.params;
     let ray0 = camera_ray(f, inp.params, x, y);
     let hit0 = closest_hit(&inp.accel, &ray0, f.cull_backfaces != 0);
     let mut out = TracedPixel {
@@ -379,18 +243,18 @@ pub fn trace_pixel(inp: &TraceInputs<'_>, x: u32, y: u32) -> TracedPixel {
             color += e.weight * background;
             continue;
         }
-        let s = shade_surface(inp, &hit, d, primary);
+        let s = shade_hit(inp, &hit, d, primary);
         if primary {
             let view_p = mat_mul(&f.view, [s.p.x, s.p.y, s.p.z, 1.0]);
             out.depth = -view_p[2];
             out.normal = s.normal.to_array();
-            out.id = inp.tris[hit.tri as usize].object + 1;
+            out.id = inp.scene.tris[hit.tri as usize].object + 1;
             out.prim = hit.tri + 1;
             primary = false;
         }
-        let m = inp.rt_materials[inp.tris[hit.tri as usize].material as usize];
+        let m = inp.rt_materials[inp.scene.tris[hit.tri as usize].material as usize];
         let (kr, kt) = (m.reflectivity, m.transparency);
-        color += e.weight * (s.local * ((1.0 - kr) - kt));
+        color += e.weight * (s.color * ((1.0 - kr) - kt));
         if e.depth >= inp.params.max_depth || (kr <= 0.0 && kt <= 0.0) {
             continue;
         }

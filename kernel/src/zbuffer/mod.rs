@@ -41,16 +41,8 @@ pub fn render_stages(scene: &Scene) -> Result<Stages, SceneError> {
     let setup = setup::setup_stage(&subs, f.width, f.height, f.cull_backfaces != 0);
     let vis = coverage::raster_stage(&setup, f.width, f.height);
     let inputs = resolve::ResolveInputs {
-        scene: &prepared.params,
+        scene: prepared.view(),
         clip: &clip,
-        positions: &prepared.positions,
-        normals: &prepared.normals,
-        uvs: &prepared.uvs,
-        indices: &prepared.indices,
-        tris: &prepared.tris,
-        materials: &prepared.materials,
-        lights: &prepared.lights,
-        texels: &prepared.texels,
     };
     let framebuffer = resolve::resolve_stage(&inputs, &vis);
     Ok(Stages {

@@ -1,6 +1,6 @@
 //! `[[lights]]` to `kernel::shade::Light` (Course IX.3): directional, point and spot lights.
 
-use imsynth_kernel::shade::Light;
+use imsynth_kernel::scene::Light;
 
 use super::check::{
     check_params, color, direction, in_range, invalid, positive, to_f32, vec3_f32, Invalid,

@@ -4,7 +4,7 @@
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-use imsynth_kernel::shade::{Material, Texture};
+use imsynth_kernel::scene::{Material, Texture};
 
 use super::check::{color, in_range, invalid, positive, to_f32, Invalid};
 use super::file::MaterialEntry;

@@ -22,8 +22,8 @@ use std::path::Path;
 
 use glam::Vec3;
 use imsynth_kernel::deform::{MasterClock, Stack};
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::{Scene, MAX_IMAGE_SIDE};
-use imsynth_kernel::shade::ShadingMode;
 
 pub use camera::{DEFAULT_FAR, DEFAULT_FOV_DEG, DEFAULT_NEAR, DEFAULT_SCREEN_HALF_HEIGHT};
 pub use lights::{DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOR, DEFAULT_SPOT_EXPONENT};
@@ -440,7 +440,7 @@ mod tests {
         for mode in [ShadingMode::Flat, ShadingMode::Gouraud, ShadingMode::Phong] {
             assert!(kinds.contains(&mode), "{mode:?} unused");
         }
-        use imsynth_kernel::shade::Light;
+        use imsynth_kernel::scene::Light;
         assert!(s
             .lights
             .iter()

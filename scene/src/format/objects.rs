@@ -7,7 +7,7 @@ use std::path::Path;
 
 use imsynth_kernel::mesh::{cone, cylinder, sphere, subdivided_cube, torus, Mesh};
 use imsynth_kernel::scene::Object;
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::transform::Transform3;
 
 use super::check::{check_params, direction, dvec3, finite, invalid, positive, Invalid};

@@ -34,9 +34,9 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use glam::{Vec2, Vec3};
-use imsynth_kernel::mesh::{Mesh, MeshError};
+use imsynth_kernel::mesh::Mesh;
 
-use crate::error::FileError;
+use crate::error::{FileError, ObjError};
 use crate::io::atomic_write::write_bytes_atomically;
 
 /// A mesh read from an OBJ file, with what was changed on the way.
@@ -54,42 +54,6 @@ pub struct ObjImport {
     /// Number of triangles (after triangulation) dropped for having fewer than three distinct
     /// vertex positions.
     pub dropped_faces: usize,
-}
-
-/// Why an OBJ file could not be read or written.
-#[derive(Debug, thiserror::Error)]
-pub enum ObjError {
-    /// Reading or writing the file failed (the action, the path and the OS error).
-    #[error(transparent)]
-    Io(#[from] FileError),
-    /// `tobj` rejected the text.
-    #[error("{file}: OBJ parse error: {source}")]
-    Parse {
-        /// The file (or origin name).
-        file: String,
-        /// `tobj`'s error.
-        #[source]
-        source: tobj::LoadError,
-    },
-    /// The text parses but its data is unusable.
-    #[error("{file}: {location}: {what}")]
-    InvalidData {
-        /// The file (or origin name).
-        file: String,
-        /// What is wrong.
-        what: String,
-        /// Where: `line N`, `byte N` or `whole file`.
-        location: String,
-    },
-    /// The mesh read or to be written does not pass [`Mesh::validate`].
-    #[error("{file}: invalid mesh: {source}")]
-    InvalidMesh {
-        /// The file (or origin name).
-        file: String,
-        /// The mesh's defect.
-        #[source]
-        source: MeshError,
-    },
 }
 
 /// Reads an OBJ file: [`parse_obj`] on its text, named by its path in messages. Bytes that are

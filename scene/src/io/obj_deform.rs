@@ -20,7 +20,8 @@ use std::fmt::Write as _;
 use glam::Vec3;
 use imsynth_kernel::mesh::Mesh;
 
-use crate::io::obj::{element_values, parse_obj, ObjError};
+use crate::error::ObjError;
+use crate::io::obj::{element_values, parse_obj};
 
 /// The geometry of an OBJ text that deformation changes.
 struct Geometry {

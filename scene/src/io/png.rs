@@ -12,8 +12,8 @@ use std::path::Path;
 use image::codecs::png::PngEncoder;
 use image::{ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::scene::Texture;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
-use imsynth_kernel::shade::Texture;
 
 use crate::error::{FileError, ImageIoError};
 use crate::io::atomic_write::write_atomically;

@@ -1,5 +1,5 @@
-//! The `imsynth` binary: see `imsynth::cli`.
+//! The `imsynth` binary: see `imsynth::app`.
 
 fn main() -> std::process::ExitCode {
-    imsynth::cli::main()
+    imsynth::app::main()
 }

@@ -6,8 +6,9 @@
 use std::path::Path;
 
 use imsynth_scene::format::{parse_scene, Overrides};
-use imsynth_scene::io::obj::{write_obj, ObjError};
+use imsynth_scene::io::obj::write_obj;
 use imsynth_scene::Error;
+use imsynth_scene::ObjError;
 
 /// Name used for the command line in error messages.
 const ORIGIN: &str = "<command line>";
