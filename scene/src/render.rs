@@ -6,12 +6,14 @@ use std::borrow::Cow;
 use std::cell::OnceCell;
 
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::raytrace::TraceOptions;
 use imsynth_kernel::scene::Scene;
+use imsynth_kernel::zbuffer::{cpu_before, Stage};
 use imsynth_vk::deform::DeformStage;
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
-use imsynth_vk::{Context, VkError};
+use imsynth_vk::{Context, SceneBuffers, VkError};
 use serde::{Deserialize, Serialize};
 
 use crate::animate::{frame_scene, Animation, Deformer};
@@ -71,6 +73,7 @@ pub struct Renderers<'c> {
     zbuffer: OnceCell<ZBuffer<'c>>,
     raytracer: OnceCell<RayTracer<'c>>,
     deform: OnceCell<DeformStage<'c>>,
+    gpu_from: Stage,
 }
 
 /// `cell`'s value, built by `make` on first use.
@@ -94,7 +97,16 @@ impl<'c> Renderers<'c> {
             zbuffer: OnceCell::new(),
             raytracer: OnceCell::new(),
             deform: OnceCell::new(),
+            gpu_from: Stage::Vertex,
         }
+    }
+
+    /// These renderers with the GPU z-buffer starting at `stage`: the CPU reference runs the
+    /// stages before it and hands their outputs over (stage bisection, `--gpu-from`).
+    #[must_use]
+    pub fn with_gpu_from(mut self, stage: Stage) -> Self {
+        self.gpu_from = stage;
+        self
     }
 
     /// `scene` at `frame` of `animation`, its objects deformed on `backend`: the GPU
@@ -161,9 +173,17 @@ impl<'c> Renderers<'c> {
             .ok_or_else(|| Error::Internal("the GPU backend needs a Vulkan context".into()))?;
         Ok(match renderer {
             Renderer::Zbuffer => {
-                get_or_build(&self.zbuffer, || ZBuffer::new(ctx))?
-                    .render(scene)?
-                    .framebuffer
+                let zbuffer = get_or_build(&self.zbuffer, || ZBuffer::new(ctx))?;
+                if self.gpu_from == Stage::Vertex {
+                    zbuffer.render(scene)?.framebuffer
+                } else {
+                    let prepared = prepare(scene)?;
+                    let handoff = cpu_before(&prepared, self.gpu_from);
+                    let mut buffers = SceneBuffers::upload(ctx, &prepared)?;
+                    zbuffer
+                        .render_from(&mut buffers, self.gpu_from, &handoff)?
+                        .framebuffer
+                }
             }
             Renderer::Raytrace => {
                 get_or_build(&self.raytracer, || RayTracer::new(ctx))?

@@ -1,8 +1,15 @@
 #version 460
-// Test only (tests/tests/shader_layout.rs): reads one of each shared struct and writes every
+// Test only (tests/tests/shader_layout.rs): reads one of each struct shared with Rust (the GPU
+// scene, the z-buffer's stages, the ray tracer, the deformation records) and writes every
 // field, in declaration order, as raw 32-bit words. If a Rust #[repr(C)] struct and its GLSL
 // twin disagree on any offset, the words come back in the wrong places.
 #include "../zbuffer/zbuffer.glsl"
+#define RT_NODES_BINDING 7
+#define RT_TRIS_BINDING 8
+#include "../raytrace/raytrace.glsl"
+#define DEFORM_RECORDS_BINDING 13
+#define DEFORM_DATA_BINDING 14
+#include "../deform/deform.glsl"
 
 layout(local_size_x = 1) in;
 
@@ -13,12 +20,21 @@ layout(std430, binding = 3) readonly buffer Lights { GpuLight lights[]; };
 layout(std430, binding = 4) readonly buffer Subs { SubTri subs[]; };
 layout(std430, binding = 5) readonly buffer Setups { SetupTri setups[]; };
 layout(std430, binding = 6) writeonly buffer Words { uint words[]; };
+layout(std430, binding = 9) readonly buffer RtMaterials { RtMaterial rt_materials[]; };
+layout(std430, binding = 10) readonly buffer Params { TraceParams trace_params[]; };
+layout(std430, binding = 11) readonly buffer Rays { Ray rays[]; };
+layout(std430, binding = 12) readonly buffer Hits { Hit hits[]; };
 
 uint n = 0u;
 void put(uint w) { words[n] = w; n += 1u; }
 void putf(float f) { put(floatBitsToUint(f)); }
+void put3(vec3 v) { putf(v.x); putf(v.y); putf(v.z); }
 void put4(vec4 v) { putf(v.x); putf(v.y); putf(v.z); putf(v.w); }
 void putm(mat4 m) { put4(m[0]); put4(m[1]); put4(m[2]); put4(m[3]); }
+void put_function(GpuFunction f) {
+    put4(f.params); putf(f.domain.x); putf(f.domain.y); put(f.kind); put(f.extension);
+    put(f.offset); put(f.count); put(f.order); put(f.pad);
+}
 
 void main() {
     SceneParams f = frames[0];
@@ -40,4 +56,23 @@ void main() {
     for (int k = 0; k < 3; ++k) put(uint(u.y[k]));
     for (int k = 0; k < 4; ++k) put(uint(u.bbox[k]));
     putf(u.z0); putf(u.dz1); putf(u.dz2); putf(u.inv_area); put(u.tri); put(u.kind);
+    BvhNode b = nodes[0];
+    put3(b.left_min); put(b.left); put3(b.left_max); put(b.right);
+    put3(b.right_min); put(b.pad0); put3(b.right_max); put(b.pad1);
+    RtTriangle r = rt_tris[0];
+    put3(r.v0); put(r.tri); put3(r.v1); put(r.pad0); put3(r.v2); put(r.pad1);
+    RtMaterial rm = rt_materials[0];
+    putf(rm.reflectivity); putf(rm.transparency); putf(rm.ior); put(rm.pad);
+    TraceParams tp = trace_params[0];
+    putm(tp.inv_view_proj); put(tp.max_depth); put(tp.shadows); put(tp.node_count);
+    put(tp.triangle_count);
+    Ray ray = rays[0];
+    put3(ray.origin); putf(ray.t_min); put3(ray.dir); putf(ray.t_max);
+    Hit h = hits[0];
+    putf(h.t); putf(h.u); putf(h.v); put(h.tri);
+    GpuRecord rec = records[0];
+    put(rec.kind); put(rec.selection); put(rec.application); put(rec.flags);
+    put(rec.ints.x); put(rec.ints.y); put(rec.ints.z); put(rec.ints.w);
+    for (int k = 0; k < 8; ++k) put4(rec.v[k]);
+    put_function(rec.f); put_function(rec.g);
 }

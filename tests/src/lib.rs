@@ -179,3 +179,57 @@ pub fn assert_framebuffers_match(gpu: &Framebuffer, cpu: &Framebuffer) {
         }
     }
 }
+
+/// About 60 large triangles stacked up to 100 layers deep over a 160x120 image, with two
+/// coplanar triangles sharing an edge and an exact copy of one of them (equal depths: the
+/// lower triangle index wins): the scene that catches over-culling in the tile pass.
+#[must_use]
+pub fn deep_stack_scene() -> Scene {
+    let v = Vec3::new;
+    let camera = perspective_camera(
+        DVec3::new(0.0, 0.0, 3.0),
+        DVec3::ZERO,
+        60.0,
+        64,
+        48,
+        0.1,
+        100.0,
+    );
+
+    let mut state = 0x9e37_79b9_u32;
+    let mut next = || {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        (state as f32 / u32::MAX as f32) * 2.0 - 1.0
+    };
+    let mut tris = Vec::new();
+    for _ in 0..60 {
+        let z = next() * 1.5 - 1.0;
+        let c = v(next() * 1.2, next() * 0.9, z);
+        let (r, tilt) = (1.0 + next().abs() * 2.5, next() * 0.8);
+        let a = next() * std::f32::consts::PI;
+        let corner = |k: f32| {
+            let t = a + k * std::f32::consts::TAU / 3.0;
+            c + v(r * t.cos(), r * t.sin(), tilt * t.cos())
+        };
+        tris.push([corner(0.0), corner(1.0), corner(2.0)]);
+    }
+    // Two coplanar triangles sharing an edge, and a copy of one of them (equal depths: the
+    // lower triangle index wins).
+    let q = [
+        v(-3.0, -3.0, -0.2),
+        v(3.0, -3.0, -0.2),
+        v(3.0, 3.0, -0.2),
+        v(-3.0, 3.0, -0.2),
+    ];
+    tris.push([q[0], q[1], q[2]]);
+    tris.push([q[0], q[2], q[3]]);
+    tris.push([q[0], q[1], q[2]]);
+    scene_with(
+        camera,
+        160,
+        120,
+        vec![(triangle_soup(&tris), ShadingMode::Flat)],
+    )
+}

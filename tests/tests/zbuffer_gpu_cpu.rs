@@ -13,8 +13,8 @@ use imsynth_kernel::zbuffer::layout::SetupTri;
 use imsynth_kernel::zbuffer::render_stages;
 use imsynth_kernel::zbuffer::setup::kind;
 use imsynth_tests::{
-    assert_framebuffers_match, assert_no_validation_messages, gpu_context, gpu_context_with,
-    perspective_camera, scene_with, triangle_soup,
+    assert_framebuffers_match, assert_no_validation_messages, deep_stack_scene, gpu_context,
+    gpu_context_with, perspective_camera, scene_with, triangle_soup,
 };
 use imsynth_vk::zbuffer::ZBuffer;
 use imsynth_vk::Validation;
@@ -139,39 +139,7 @@ fn triangles_larger_than_the_screen_match() {
 /// every pixel of it) must keep the exact minimum.
 #[test]
 fn deep_stacks_of_large_triangles_match() {
-    let mut state = 0x9e37_79b9_u32;
-    let mut next = || {
-        state ^= state << 13;
-        state ^= state >> 17;
-        state ^= state << 5;
-        (state as f32 / u32::MAX as f32) * 2.0 - 1.0
-    };
-    let mut tris = Vec::new();
-    for _ in 0..60 {
-        let z = next() * 1.5 - 1.0;
-        let c = v(next() * 1.2, next() * 0.9, z);
-        let (r, tilt) = (1.0 + next().abs() * 2.5, next() * 0.8);
-        let a = next() * std::f32::consts::PI;
-        let corner = |k: f32| {
-            let t = a + k * std::f32::consts::TAU / 3.0;
-            c + v(r * t.cos(), r * t.sin(), tilt * t.cos())
-        };
-        tris.push([corner(0.0), corner(1.0), corner(2.0)]);
-    }
-    // Two coplanar triangles sharing an edge, and a copy of one of them (equal depths: the
-    // lower triangle index wins).
-    let q = [
-        v(-3.0, -3.0, -0.2),
-        v(3.0, -3.0, -0.2),
-        v(3.0, 3.0, -0.2),
-        v(-3.0, 3.0, -0.2),
-    ];
-    tris.push([q[0], q[1], q[2]]);
-    tris.push([q[0], q[2], q[3]]);
-    tris.push([q[0], q[1], q[2]]);
-    let mesh = triangle_soup(&tris);
-    let scene = scene_with(camera(), 160, 120, vec![(mesh, ShadingMode::Flat)]);
-    let covered = gpu_equals_cpu(&scene);
+    let covered = gpu_equals_cpu(&deep_stack_scene());
     assert_eq!(covered, 160 * 120, "the stack covers the screen");
 }
 

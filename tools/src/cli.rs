@@ -8,6 +8,7 @@ use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
 use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
+use imsynth_kernel::zbuffer::Stage;
 use imsynth_scene::diff::{tolerance_channels, Channel};
 use imsynth_scene::render::{Backend, Renderer};
 
@@ -200,6 +201,34 @@ pub struct RenderArgs {
     /// Ray-tracer options.
     #[command(flatten)]
     pub trace: TraceArgs,
+    /// Stage bisection (z-buffer on the GPU): run the CPU reference up to STAGE and the GPU
+    /// kernels from it on, to find the first stage where the two disagree.
+    #[arg(long, value_enum, value_name = "STAGE")]
+    pub gpu_from: Option<StageArg>,
+}
+
+/// A z-buffer stage (`--gpu-from`; the kernel's `imsynth_kernel::zbuffer::Stage`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StageArg {
+    /// World to clip space (the whole frame on the GPU).
+    Vertex,
+    /// Culling, clipping and setup.
+    Clip,
+    /// Coverage into the visibility buffer.
+    Raster,
+    /// Shading.
+    Resolve,
+}
+
+impl From<StageArg> for Stage {
+    fn from(s: StageArg) -> Self {
+        match s {
+            StageArg::Vertex => Self::Vertex,
+            StageArg::Clip => Self::Clip,
+            StageArg::Raster => Self::Raster,
+            StageArg::Resolve => Self::Resolve,
+        }
+    }
 }
 
 /// A kernel `imsynth profile` times.

@@ -1,65 +1,8 @@
 //! The report of `imsynth profile`: built from the GPU profiles of `imsynth_vk::profile`,
 //! printed as text or as JSON, and laid out as a Chrome trace ([`crate::trace_json`]).
 //!
-//! # JSON schema (`schema_version` 1)
-//!
-//! Stable: fields are only ever added (with a new `schema_version` if one changes meaning).
-//! Times are nanoseconds of GPU timestamps (`vkCmdWriteTimestamp` around each dispatch, times
-//! `timestampPeriod`); `null` stands for "not measured" or a non-finite number.
-//!
-//! ```text
-//! {
-//!   "schema_version": 1,
-//!   "imsynth_version": "0.1.0",
-//!   "device": { "name": str, "kind": str, "driver": str, "api_version": "1.3.230",
-//!               "timestamp_period_ns": number },
-//!   "warmup": int,                      // untimed runs before the timed ones
-//!   "runs": int,                        // timed runs
-//!   "profiles": [ {
-//!     "kernel": "zbuffer" | "raytrace" | "deform",
-//!     "scene": str,                     // built-in name ("small", "large") or the file path
-//!     "width": int, "height": int, "pixels": int,
-//!     "triangles": int, "vertices": int,
-//!     "stages": [ {                     // one per dispatch label, first-seen order;
-//!       "label": str,                   // the last one is "total" (sum of a run's dispatches)
-//!       "runs": int, "median_ns": number, "min_ns": number, "max_ns": number,
-//!       "relative_spread": number       // (max - min) / median
-//!     } ],
-//!     "throughput": [ {
-//!       "quantity": "triangles" | "pixels" | "primary_rays" | "shadow_rays" | "vertices",
-//!       "count": int,                   // items per run
-//!       "median_ns": number,            // the time they took (median)
-//!       "per_second": number,           // count / median time
-//!       "unit": "Mtriangles/s" | "Mpixels/s" | "Mrays/s" | "Mvertices/s",
-//!       "value": number                 // per_second / 1e6
-//!     } ],
-//!     "zbuffer": null | {
-//!       "driver": null | { "runs", "median_ns", "min_ns", "max_ns", "relative_spread" },
-//!                                       // the device's graphics pipeline, same triangles
-//!       "driver_over_compute": null | number, // driver median / compute median (> 1: compute faster)
-//!       "agreement": null | number,     // share of pixels with the same triangle
-//!       "wall": {                       // host wall clock of whole frames (uploads and
-//!         "compute_median_ns": number,  //   read-back included): a check on the GPU
-//!         "driver_median_ns": null | number, // timestamps
-//!         "driver_over_compute": null | number
-//!       }
-//!     },
-//!     "raytrace": null | {
-//!       "lights": int, "max_depth": int, "shadows": bool,
-//!       "bvh": { "nodes": int, "leaves": int, "depth": int, "max_leaf_triangles": int,
-//!                "sah_cost": number, "build_ms": number },   // CPU build, wall clock
-//!       "primary": { "rays": int, "median_ns", "min_ns", "max_ns", "relative_spread", "runs" },
-//!       "shadow": null | { same fields }  // one ray per primary hit and light
-//!     },
-//!     "deform": null | { "records": int, "normals": bool }
-//!   } ]
-//! }
-//! ```
-//!
-//! zbuffer throughput: triangles and pixels over the total median. raytrace: pixels over the
-//! full render's total (one Whitted ray tree per pixel), primary and shadow rays over their own
-//! ray-query batches (`raytrace.closest`, `raytrace.occluded`), timed apart from the render.
-//! deform: vertices over the `deform.apply` median.
+//! The JSON schema (`schema_version` 1) and the trace format are described once, in
+//! `docs/profile.md`; `tests` in this module and `tools/tests/cli_profile.rs` hold this code to it.
 
 use imsynth_vk::profile::{
     per_second, DeformProfile, RayQueryProfile, RayTraceProfile, StageStats, Stats, ZBufferProfile,

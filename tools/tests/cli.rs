@@ -38,6 +38,15 @@ fn usage_errors_exit_2_with_one_line() {
             &["render", "--renderer", "raytrace", "--max-depth", "9"],
             "0..=8",
         ),
+        (
+            &["render", "--renderer", "raytrace", "--gpu-from", "clip"],
+            "--gpu-from only applies to --renderer zbuffer on --backend gpu",
+        ),
+        (
+            &["render", "--backend", "cpu", "--gpu-from", "raster"],
+            "--gpu-from only applies",
+        ),
+        (&["render", "--gpu-from", "shadow"], "shadow"),
         (&["profile"], "KERNEL"),
         (&["profile", "zbuffer", "-n", "0"], "--runs"),
         (
@@ -211,9 +220,14 @@ fn unknown_device_exits_69() {
 }
 
 /// Renders TINY with `renderer` on `backend` (plus `extra` options) and checks the EXR has all
-/// ten channels and the header.
-fn render_tiny(renderer: &str, backend: &str, extra: &[&str], env: &[(&str, &str)]) -> Run {
-    let dir = scratch(&format!("tiny-{renderer}-{backend}"));
+/// ten channels and the header; returns the run and the EXR's path.
+fn render_tiny(
+    renderer: &str,
+    backend: &str,
+    extra: &[&str],
+    env: &[(&str, &str)],
+) -> (Run, std::path::PathBuf) {
+    let dir = scratch(&format!("tiny-{renderer}-{backend}{}", extra.join("")));
     let scene = write(&dir, "tiny.toml", TINY);
     let out = dir.join("nested").join("tiny.exr");
     let run = imsynth(
@@ -262,12 +276,12 @@ fn render_tiny(renderer: &str, backend: &str, extra: &[&str], env: &[(&str, &str
         .collect();
     left.sort();
     assert_eq!(left, ["tiny.exr", "tiny.png"], "no temporary files remain");
-    run
+    (run, out)
 }
 
 #[test]
 fn cpu_render_of_tiny_scene_writes_exr_with_all_channels() {
-    let run = render_tiny("zbuffer", "cpu", &[], &[]);
+    let (run, _) = render_tiny("zbuffer", "cpu", &[], &[]);
     assert!(
         run.stdout
             .contains("CPU reference (imsynth-kernel zbuffer)"),
@@ -278,7 +292,7 @@ fn cpu_render_of_tiny_scene_writes_exr_with_all_channels() {
 
 #[test]
 fn gpu_render_of_tiny_scene_writes_exr_with_all_channels() {
-    let run = render_tiny("zbuffer", "gpu", &[], &[("IMSYNTH_VALIDATION", "1")]);
+    let (run, _) = render_tiny("zbuffer", "gpu", &[], &[("IMSYNTH_VALIDATION", "1")]);
     assert!(!run.stdout.contains("CPU reference"), "{}", run.stdout);
     assert!(
         !run.stderr.contains("validation layer reported"),
@@ -288,9 +302,28 @@ fn gpu_render_of_tiny_scene_writes_exr_with_all_channels() {
 }
 
 #[test]
+fn gpu_from_each_stage_gives_the_all_gpu_visibility() {
+    let env = [("IMSYNTH_VALIDATION", "1")];
+    let all_gpu = read_exr(&render_tiny("zbuffer", "gpu", &[], &env).1).unwrap();
+    for stage in ["clip", "raster", "resolve"] {
+        let (_, out) = render_tiny("zbuffer", "gpu", &["--gpu-from", stage], &env);
+        let split = read_exr(&out).unwrap();
+        assert_eq!(split.framebuffer.prim, all_gpu.framebuffer.prim, "{stage}");
+        assert_eq!(
+            split.framebuffer.depth, all_gpu.framebuffer.depth,
+            "{stage}"
+        );
+        assert!(
+            split.framebuffer.prim.iter().any(|&p| p != 0),
+            "{stage}: the tiny scene covers pixels"
+        );
+    }
+}
+
+#[test]
 fn cpu_ray_trace_of_tiny_scene_writes_exr_with_all_channels() {
     let options = ["--max-depth", "2", "--no-shadows"];
-    let run = render_tiny("raytrace", "cpu", &options, &[]);
+    let (run, _) = render_tiny("raytrace", "cpu", &options, &[]);
     assert!(
         run.stdout
             .contains("CPU reference (imsynth-kernel raytrace)"),
@@ -301,7 +334,7 @@ fn cpu_ray_trace_of_tiny_scene_writes_exr_with_all_channels() {
 
 #[test]
 fn gpu_ray_trace_of_tiny_scene_writes_exr_with_all_channels() {
-    let run = render_tiny("raytrace", "gpu", &[], &[("IMSYNTH_VALIDATION", "1")]);
+    let (run, _) = render_tiny("raytrace", "gpu", &[], &[("IMSYNTH_VALIDATION", "1")]);
     assert!(!run.stdout.contains("CPU reference"), "{}", run.stdout);
     assert!(
         !run.stderr.contains("validation layer reported"),

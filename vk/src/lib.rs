@@ -1,8 +1,8 @@
 //! imsynth-vk: a thin, explicit `ash` layer (context, memory, pipelines, timing) and the GPU
 //! compute kernels of imsynth. Every kernel has a CPU twin in `imsynth-kernel`.
 //!
-//! Environment: `IMSYNTH_DEVICE` (index or name substring), `IMSYNTH_VALIDATION`
-//! (`0`, `1`, `sync`, `gpu`), `IMSYNTH_TIMEOUT_S` (fence wait limit, default 60 s).
+//! The environment variables it reads (`IMSYNTH_DEVICE`, `IMSYNTH_VALIDATION`,
+//! `IMSYNTH_TIMEOUT_S`) are described once, in `docs/cli.md` ("Environment").
 
 /// The SPIR-V bytes of a shader compiled by `build.rs`: `spirv!("zbuffer_vertex")` is
 /// `shaders/zbuffer/vertex.comp`.
@@ -23,6 +23,7 @@ pub mod output;
 pub mod pipeline;
 pub mod profile;
 pub mod raytrace;
+pub mod scene;
 pub mod shaders;
 pub mod zbuffer;
 
@@ -31,3 +32,4 @@ pub use buffer::{Buffer, MemoryLocation};
 pub use context::{list_devices, Context, ContextOptions, DeviceInfo, Validation};
 pub use error::{Result, VkError};
 pub use pipeline::ComputePipeline;
+pub use scene::SceneBuffers;

@@ -7,11 +7,11 @@
 
 use crate::output::Outputs;
 use crate::{
-    Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, VkError,
+    Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, SceneBuffers,
+    VkError,
 };
 use imsynth_kernel::bvh::BvhStats;
 use imsynth_kernel::framebuffer::Framebuffer;
-use imsynth_kernel::gpu_scene::layout::GpuLight;
 use imsynth_kernel::raytrace::{
     prepare, Accel, Hit, Ray, TraceError, TraceOptions, TraceScene, MAX_TRACE_DEPTH,
 };
@@ -102,6 +102,16 @@ impl<'c> RayTracer<'c> {
     /// # Errors
     /// A depth over the shader's stack, a device limit, a timeout or a failed Vulkan call.
     pub fn render_prepared(&self, ts: &TraceScene) -> Result<Traced> {
+        let scene = SceneBuffers::upload(self.ctx, &ts.prepared)?;
+        self.render_uploaded(ts, &scene)
+    }
+
+    /// Ray traces a prepared scene whose scene arrays are already uploaded (`scene` must be
+    /// the upload of `ts.prepared`).
+    ///
+    /// # Errors
+    /// A depth over the shader's stack, a device limit, a timeout or a failed Vulkan call.
+    pub fn render_uploaded(&self, ts: &TraceScene, scene: &SceneBuffers<'_>) -> Result<Traced> {
         let ctx = self.ctx;
         if ts.params.max_depth > MAX_TRACE_DEPTH {
             return Err(VkError::Trace(TraceError::Depth {
@@ -109,29 +119,11 @@ impl<'c> RayTracer<'c> {
                 limit: MAX_TRACE_DEPTH,
             }));
         }
-        let p = &ts.prepared;
-        let f = &p.params;
-        let lights: &[GpuLight] = if p.lights.is_empty() {
-            &[GpuLight {
-                kind: 0,
-                ..bytemuck::Zeroable::zeroed()
-            }]
-        } else {
-            &p.lights
-        };
-        let frame = Buffer::from_slice(ctx, "raytrace.frame", std::slice::from_ref(f))?;
+        let f = scene.params();
         let params = Buffer::from_slice(ctx, "raytrace.params", std::slice::from_ref(&ts.params))?;
         let nodes = Buffer::from_slice(ctx, "raytrace.nodes", &ts.bvh.nodes)?;
         let tris_rt = Buffer::from_slice(ctx, "raytrace.rt_tris", &ts.triangles)?;
-        let positions = Buffer::from_slice(ctx, "raytrace.positions", &p.positions)?;
-        let normals = Buffer::from_slice(ctx, "raytrace.normals", &p.normals)?;
-        let uvs = Buffer::from_slice(ctx, "raytrace.uvs", &p.uvs)?;
-        let indices = Buffer::from_slice(ctx, "raytrace.indices", &p.indices)?;
-        let tris = Buffer::from_slice(ctx, "raytrace.tris", &p.tris)?;
-        let materials = Buffer::from_slice(ctx, "raytrace.materials", &p.materials)?;
         let rt_materials = Buffer::from_slice(ctx, "raytrace.rt_materials", &ts.materials)?;
-        let lights = Buffer::from_slice(ctx, "raytrace.lights", lights)?;
-        let texels = Buffer::from_slice(ctx, "raytrace.texels", &p.texels)?;
         let pixels = u64::from(f.width) * u64::from(f.height);
         let out = Outputs::new(ctx, "raytrace", pixels)?;
 
@@ -144,19 +136,19 @@ impl<'c> RayTracer<'c> {
         batch.dispatch(
             &self.render,
             &[
-                &frame,
+                &scene.params_buffer,
                 &params,
                 &nodes,
                 &tris_rt,
-                &positions,
-                &normals,
-                &uvs,
-                &indices,
-                &tris,
-                &materials,
+                &scene.positions,
+                &scene.normals,
+                &scene.uvs,
+                &scene.indices,
+                &scene.tris,
+                &scene.materials,
                 &rt_materials,
-                &lights,
-                &texels,
+                &scene.lights,
+                &scene.texels,
                 &out.color,
                 &out.normal_depth,
                 &out.ids,

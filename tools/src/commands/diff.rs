@@ -3,30 +3,7 @@
 //! within tolerance, 1 when one is not or the images differ in size, 65 when a file is not a
 //! readable imsynth EXR (corrupt, truncated, other channels), 74 when it cannot be read.
 //!
-//! # JSON report (`--json`, `schema_version` 1)
-//!
-//! ```text
-//! {
-//!   "schema_version": 1,
-//!   "a": { "path": str, "width": int, "height": int, "attributes": { str: str } },
-//!   "b": { same },                       // the reference: relative tolerances use its values
-//!   "shape_mismatch": null | str,        // set when the sizes differ (then "channels": [])
-//!   "within_tolerance": bool,            // false also on a shape mismatch
-//!   "channels": [
-//!     { "name": "R", "passes": bool, "kind": "float",
-//!       "tolerance": number, "mean_abs": number, "rmse": number,
-//!       "peak": number, "psnr_db": number | null,   // null: identical (or nothing compared)
-//!       "max_abs": number | null,                   // null: infinite (a non-finite mismatch)
-//!       "max_at": { "x": int, "y": int } | null,    // first pixel with the largest error
-//!       "over_tolerance": int, "over_share": number,
-//!       "non_finite_mismatches": int },
-//!     { "name": "id", "passes": bool, "kind": "uint",
-//!       "differing": int, "differing_share": number,
-//!       "first": { "at": { "x": int, "y": int }, "a": int, "b": int } | null }
-//!   ],
-//!   "heatmap": null | { "exr": str, "png": str }
-//! }
-//! ```
+//! The JSON report (`--json`, `schema_version` 1) is described once, in `docs/cli.md`.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

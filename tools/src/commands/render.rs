@@ -38,6 +38,11 @@ fn check_args(args: &RenderArgs) -> Result<(), Error> {
     if let Some(text) = &args.frames {
         parse_frames(text)?;
     }
+    if args.gpu_from.is_some() && (renderer != Renderer::Zbuffer || backend != Backend::Gpu) {
+        return Err(Error::Request(
+            "--gpu-from only applies to --renderer zbuffer on --backend gpu".into(),
+        ));
+    }
     if args.trace.given() && renderer != Renderer::Raytrace {
         return Err(Error::Request(
             "--max-depth and --no-shadows only apply to --renderer raytrace".into(),
@@ -86,7 +91,10 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         }
         Backend::Cpu => None,
     };
-    let renderers = Renderers::new(ctx.as_ref());
+    let mut renderers = Renderers::new(ctx.as_ref());
+    if let Some(stage) = args.gpu_from {
+        renderers = renderers.with_gpu_from(stage.into());
+    }
     let (device, driver) = renderers.device(renderer, backend);
     progress.println(&format!("device: {device} (driver: {driver})"));
     let meta = ExrMetadata {

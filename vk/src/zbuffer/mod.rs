@@ -6,11 +6,15 @@
 pub mod vertex;
 
 use crate::output::Outputs;
-use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result};
+use crate::{
+    Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, SceneBuffers,
+    VkError,
+};
 use imsynth_kernel::framebuffer::Framebuffer;
-use imsynth_kernel::gpu_scene::layout::{GpuLight, SceneParams};
-use imsynth_kernel::gpu_scene::prepare::{prepare, Prepared};
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::scene::Scene;
+use imsynth_kernel::zbuffer::setup::kind;
+use imsynth_kernel::zbuffer::{Handoff, Stage};
 use vertex::VertexStage;
 
 /// `counters` slots (`shaders/zbuffer/zbuffer.glsl`): large triangles, triangles left to the
@@ -54,43 +58,6 @@ pub struct ZBuffer<'c> {
     raster_tiles: ComputePipeline<'c>,
     resolve: ComputePipeline<'c>,
     keep: bool,
-}
-
-/// Input buffers of one render.
-struct Inputs<'c> {
-    frame: Buffer<'c>,
-    positions: Buffer<'c>,
-    normals: Buffer<'c>,
-    uvs: Buffer<'c>,
-    indices: Buffer<'c>,
-    tris: Buffer<'c>,
-    materials: Buffer<'c>,
-    lights: Buffer<'c>,
-    texels: Buffer<'c>,
-}
-
-impl<'c> Inputs<'c> {
-    fn upload(ctx: &'c Context, p: &Prepared, frame: &SceneParams) -> Result<Self> {
-        let lights: &[GpuLight] = if p.lights.is_empty() {
-            &[GpuLight {
-                kind: 0,
-                ..bytemuck::Zeroable::zeroed()
-            }]
-        } else {
-            &p.lights
-        };
-        Ok(Self {
-            frame: Buffer::from_slice(ctx, "zbuffer.frame", std::slice::from_ref(frame))?,
-            positions: Buffer::from_slice(ctx, "zbuffer.positions", &p.positions)?,
-            normals: Buffer::from_slice(ctx, "zbuffer.normals", &p.normals)?,
-            uvs: Buffer::from_slice(ctx, "zbuffer.uvs", &p.uvs)?,
-            indices: Buffer::from_slice(ctx, "zbuffer.indices", &p.indices)?,
-            tris: Buffer::from_slice(ctx, "zbuffer.tris", &p.tris)?,
-            materials: Buffer::from_slice(ctx, "zbuffer.materials", &p.materials)?,
-            lights: Buffer::from_slice(ctx, "zbuffer.lights", lights)?,
-            texels: Buffer::from_slice(ctx, "zbuffer.texels", &p.texels)?,
-        })
-    }
 }
 
 impl<'c> ZBuffer<'c> {
@@ -145,15 +112,68 @@ impl<'c> ZBuffer<'c> {
     /// An invalid scene, a device limit, a timeout or a failed Vulkan call.
     pub fn render(&self, scene: &Scene) -> Result<Rendered> {
         let prepared = prepare(scene)?;
-        let mut frame = prepared.params;
+        let mut buffers = SceneBuffers::upload(self.ctx, &prepared)?;
+        self.render_uploaded(&mut buffers)
+    }
+
+    /// Renders an uploaded scene. When clipping produces more sub-triangles than the
+    /// capacity in its constants, the capacity is raised to the count the first pass
+    /// returned (so the second pass is exact) and kept for the next render.
+    ///
+    /// # Errors
+    /// A device limit, a timeout or a failed Vulkan call.
+    pub fn render_uploaded(&self, scene: &mut SceneBuffers<'_>) -> Result<Rendered> {
+        self.render_from(scene, Stage::Vertex, &Handoff::default())
+    }
+
+    /// Renders an uploaded scene from stage `start` on, reading what the earlier stages would
+    /// have written from `handoff` (the CPU reference's outputs,
+    /// `imsynth_kernel::zbuffer::cpu_before`): stage bisection.
+    ///
+    /// # Errors
+    /// `handoff` lacks what `start` needs, a device limit, a timeout or a failed Vulkan call.
+    pub fn render_from(
+        &self,
+        scene: &mut SceneBuffers<'_>,
+        start: Stage,
+        handoff: &Handoff,
+    ) -> Result<Rendered> {
+        let missing = |what: &str| VkError::BufferUse {
+            name: "zbuffer".into(),
+            reason: format!(
+                "starting at the {} stage needs the CPU's {what}",
+                start.name()
+            ),
+        };
+        if start > Stage::Vertex && handoff.clip.is_none() {
+            return Err(missing("clip-space vertices"));
+        }
+        if start == Stage::Raster {
+            let setup = handoff
+                .setup
+                .as_ref()
+                .ok_or_else(|| missing("set-up triangles"))?;
+            let count = u32::try_from(setup.len()).map_err(|_| VkError::Limit {
+                what: "set-up triangles".into(),
+                value: setup.len() as u64,
+                limit: u64::from(u32::MAX),
+                limit_name: "u32 index",
+            })?;
+            let mut params = *scene.params();
+            params.sub_capacity = params.sub_capacity.max(count);
+            scene.set_params(&params)?;
+        }
+        if start == Stage::Resolve && handoff.vis.is_none() {
+            return Err(missing("visibility buffer"));
+        }
         loop {
-            let rendered = self.render_prepared(&prepared, &frame)?;
-            if rendered.sub_triangles <= frame.sub_capacity {
+            let rendered = self.render_pass(scene, start, handoff)?;
+            let mut params = *scene.params();
+            if rendered.sub_triangles <= params.sub_capacity {
                 return Ok(rendered);
             }
-            // Clipping produced more sub-triangles than the buffer held: the counter says how
-            // many, so one more pass with that capacity is exact.
-            frame.sub_capacity = rendered.sub_triangles;
+            params.sub_capacity = rendered.sub_triangles;
+            scene.set_params(&params)?;
         }
     }
 
@@ -178,11 +198,17 @@ impl<'c> ZBuffer<'c> {
         )
     }
 
-    fn render_prepared(&self, p: &Prepared, frame: &SceneParams) -> Result<Rendered> {
+    fn render_pass(
+        &self,
+        scene: &SceneBuffers<'_>,
+        start: Stage,
+        handoff: &Handoff,
+    ) -> Result<Rendered> {
         let ctx = self.ctx;
-        let pixels = u64::from(frame.width) * u64::from(frame.height);
-        let verts = u64::from(frame.vertex_count);
-        let cap = u64::from(frame.sub_capacity);
+        let params = scene.params();
+        let pixels = u64::from(params.width) * u64::from(params.height);
+        let verts = u64::from(params.vertex_count);
+        let cap = u64::from(params.sub_capacity);
         // Every binding is checked before anything is allocated, so an image or mesh too large
         // for the device is refused at once with the limit it exceeds.
         for (what, bytes) in [
@@ -192,33 +218,45 @@ impl<'c> ZBuffer<'c> {
             ("clip-space vertices (16 bytes per vertex)", verts * 16),
             (
                 "triangles to clip (4 bytes per triangle)",
-                u64::from(frame.triangle_count) * 4,
+                u64::from(params.triangle_count) * 4,
             ),
             ("set-up triangles (64 bytes each)", cap * 64),
-            ("vertex positions", p.positions.len() as u64 * 4),
-            (
-                "triangle data (32 bytes per triangle)",
-                p.tris.len() as u64 * 32,
-            ),
-            ("texels", p.texels.len() as u64 * 16),
         ] {
             ctx.check_storage_range(what, bytes)?;
             ctx.check_allocation(what, bytes)?;
         }
-        let inputs = Inputs::upload(ctx, p, frame)?;
         let scratch = if self.keep {
             MemoryLocation::GpuToCpu
         } else {
             MemoryLocation::GpuOnly
         };
-        let clip = Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?;
-        let setup = Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?;
-        let large = Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?;
-        let counters = Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?;
+        // A stage the CPU ran hands its output over in host-visible buffers.
+        let clip = match &handoff.clip {
+            Some(c) if start > Stage::Vertex => Buffer::from_slice(ctx, "zbuffer.clip", c)?,
+            _ => Buffer::new(ctx, "zbuffer.clip", verts * 16, scratch)?,
+        };
+        let (setup, large, counters) = match &handoff.setup {
+            Some(tris) if start == Stage::Raster => {
+                let large: Vec<u32> = (0..tris.len() as u32)
+                    .filter(|&i| tris[i as usize].kind == kind::LARGE)
+                    .collect();
+                let counts = [tris.len() as u32, large.len() as u32, 0, 0];
+                (
+                    Buffer::from_slice(ctx, "zbuffer.setup", tris)?,
+                    Buffer::from_slice(ctx, "zbuffer.large", &large)?,
+                    Buffer::from_slice(ctx, "zbuffer.counters", &counts)?,
+                )
+            }
+            _ => (
+                Buffer::new(ctx, "zbuffer.setup", cap * 64, MemoryLocation::GpuOnly)?,
+                Buffer::new(ctx, "zbuffer.large", cap * 4, MemoryLocation::GpuOnly)?,
+                Buffer::new(ctx, "zbuffer.counters", 16, MemoryLocation::GpuToCpu)?,
+            ),
+        };
         let slow = Buffer::new(
             ctx,
             "zbuffer.slow_clip",
-            u64::from(frame.triangle_count) * 4,
+            u64::from(params.triangle_count) * 4,
             MemoryLocation::GpuOnly,
         )?;
         let args = |name| {
@@ -231,87 +269,99 @@ impl<'c> ZBuffer<'c> {
             )
         };
         let (clip_args, tile_args) = (args("zbuffer.clip_args")?, args("zbuffer.tile_args")?);
-        let vis = Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?;
+        let vis = match &handoff.vis {
+            Some(v) if start == Stage::Resolve => Buffer::from_slice(ctx, "zbuffer.vis", v)?,
+            _ => Buffer::new(ctx, "zbuffer.vis", pixels * 8, scratch)?,
+        };
         let out = Outputs::new(ctx, "zbuffer", pixels)?;
 
         let mut batch = Batch::new(ctx, "zbuffer")?;
-        batch.fill(&counters, 0);
-        batch.fill(&vis, u32::MAX);
-        self.vertex.record(
-            &mut batch,
-            &frame.view_proj,
-            &inputs.positions,
-            &clip,
-            frame.vertex_count,
-        )?;
-        let tri_groups = frame.triangle_count.div_ceil(TRIANGLE_GROUP);
+        if start <= Stage::Clip {
+            batch.fill(&counters, 0);
+        }
+        if start <= Stage::Raster {
+            batch.fill(&vis, u32::MAX);
+        }
+        if start <= Stage::Vertex {
+            self.vertex.record(
+                &mut batch,
+                &params.view_proj,
+                &scene.positions,
+                &clip,
+                params.vertex_count,
+            )?;
+        }
+        let tri_groups = params.triangle_count.div_ceil(TRIANGLE_GROUP);
         let clip_bindings = [
-            &inputs.frame,
+            &scene.params_buffer,
             &clip,
-            &inputs.indices,
+            &scene.indices,
             &counters,
             &slow,
             &setup,
             &large,
         ];
-        batch.dispatch(
-            &self.clip,
-            &clip_bindings,
-            &[],
-            [tri_groups, 1, 1],
-            "zbuffer.clip",
-        )?;
-        self.indirect_args(&mut batch, &counters, &clip_args, COUNTER_SLOW_CLIP, [0, 0])?;
-        batch.dispatch_indirect(
-            &self.clip_slow,
-            &clip_bindings,
-            &clip_args,
-            [tri_groups, 1, 1],
-            "zbuffer.clip_slow",
-        )?;
-        let sub_groups = frame.sub_capacity.div_ceil(TRIANGLE_GROUP);
-        batch.dispatch(
-            &self.raster_small,
-            &[&inputs.frame, &counters, &setup, &vis],
-            &[],
-            [sub_groups, 1, 1],
-            "zbuffer.raster_small",
-        )?;
-        let tiles = [frame.width.div_ceil(TILE), frame.height.div_ceil(TILE), 1];
-        self.indirect_args(
-            &mut batch,
-            &counters,
-            &tile_args,
-            COUNTER_LARGE,
-            [tiles[0], tiles[1]],
-        )?;
-        batch.dispatch_indirect(
-            &self.raster_tiles,
-            &[&inputs.frame, &counters, &setup, &large, &vis],
-            &tile_args,
-            tiles,
-            "zbuffer.raster_tiles",
-        )?;
+        if start <= Stage::Clip {
+            batch.dispatch(
+                &self.clip,
+                &clip_bindings,
+                &[],
+                [tri_groups, 1, 1],
+                "zbuffer.clip",
+            )?;
+            self.indirect_args(&mut batch, &counters, &clip_args, COUNTER_SLOW_CLIP, [0, 0])?;
+            batch.dispatch_indirect(
+                &self.clip_slow,
+                &clip_bindings,
+                &clip_args,
+                [tri_groups, 1, 1],
+                "zbuffer.clip_slow",
+            )?;
+        }
+        if start <= Stage::Raster {
+            let sub_groups = params.sub_capacity.div_ceil(TRIANGLE_GROUP);
+            batch.dispatch(
+                &self.raster_small,
+                &[&scene.params_buffer, &counters, &setup, &vis],
+                &[],
+                [sub_groups, 1, 1],
+                "zbuffer.raster_small",
+            )?;
+            let tiles = [params.width.div_ceil(TILE), params.height.div_ceil(TILE), 1];
+            self.indirect_args(
+                &mut batch,
+                &counters,
+                &tile_args,
+                COUNTER_LARGE,
+                [tiles[0], tiles[1]],
+            )?;
+            batch.dispatch_indirect(
+                &self.raster_tiles,
+                &[&scene.params_buffer, &counters, &setup, &large, &vis],
+                &tile_args,
+                tiles,
+                "zbuffer.raster_tiles",
+            )?;
+        }
         let groups = [
-            frame.width.div_ceil(RESOLVE_GROUP),
-            frame.height.div_ceil(RESOLVE_GROUP),
+            params.width.div_ceil(RESOLVE_GROUP),
+            params.height.div_ceil(RESOLVE_GROUP),
             1,
         ];
-        let i = &inputs;
         batch.dispatch(
             &self.resolve,
             &[
-                &i.frame,
+                &scene.params_buffer,
                 &vis,
                 &clip,
-                &i.positions,
-                &i.normals,
-                &i.uvs,
-                &i.indices,
-                &i.tris,
-                &i.materials,
-                &i.lights,
-                &i.texels,
+                &scene.positions,
+                &scene.normals,
+                &scene.uvs,
+                &scene.indices,
+                &scene.tris,
+                &scene.materials,
+                &scene.lights,
+                &scene.texels,
                 &out.color,
                 &out.normal_depth,
                 &out.ids,
@@ -327,7 +377,7 @@ impl<'c> ZBuffer<'c> {
             [c[0], c[1]]
         };
         let n = pixels as usize;
-        let framebuffer = out.read(frame.width, frame.height)?;
+        let framebuffer = out.read(params.width, params.height)?;
         let (visibility, clip_out) = if self.keep {
             (Some(vis.read(n)?), Some(clip.read(verts as usize)?))
         } else {
