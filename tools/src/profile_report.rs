@@ -6,6 +6,7 @@
 
 use imsynth_vk::profile::{
     per_second, DeformProfile, RayQueryProfile, RayTraceProfile, StageStats, Stats, ZBufferProfile,
+    TIMESTAMP_TRUST_FACTOR,
 };
 use imsynth_vk::{DeviceInfo, DispatchTime};
 use serde::Serialize;
@@ -130,8 +131,12 @@ impl Throughput {
 pub struct ZBufferExtra {
     /// The driver's draw times (`None`: the device lacks the features it needs).
     pub driver: Option<StatsReport>,
-    /// Driver median / compute median.
+    /// Driver median / compute median: from the GPU timestamps when `timestamps_trusted`,
+    /// else from the wall clock.
     pub driver_over_compute: Option<f64>,
+    /// Whether the GPU timestamps agree with the wall clock within
+    /// `imsynth_vk::profile::TIMESTAMP_TRUST_FACTOR` (compute and driver).
+    pub timestamps_trusted: bool,
     /// Share of pixels where both found the same triangle.
     pub agreement: Option<f64>,
     /// Host wall-clock times of whole frames (uploads and read-back included).
@@ -324,15 +329,12 @@ impl KernelReport {
         r.zbuffer = Some(ZBufferExtra {
             driver: p.driver.as_ref().map(Into::into),
             driver_over_compute: finite(p.ratio()),
+            timestamps_trusted: p.timestamps_trusted(),
             agreement: p.agreement,
             wall: WallClock {
                 compute_median_ns: p.wall.median_ns,
                 driver_median_ns: p.driver_wall.as_ref().map(|d| d.median_ns),
-                driver_over_compute: finite(
-                    p.driver_wall
-                        .as_ref()
-                        .map(|d| d.median_ns / p.wall.median_ns),
-                ),
+                driver_over_compute: finite(p.wall_ratio()),
             },
         });
         r.phases.push(compute(&p.runs, "compute"));
@@ -488,6 +490,11 @@ impl ProfileReport {
                 .collect();
             out.push(format!("  throughput: {}", rates.join(", ")));
             if let Some(z) = &p.zbuffer {
+                if !z.timestamps_trusted {
+                    out.push(format!(
+                        "  WARNING: the GPU timestamps disagree with the wall clock by more than {TIMESTAMP_TRUST_FACTOR}x: untrusted; the driver / compute ratio below is from the wall clock"
+                    ));
+                }
                 match &z.driver {
                     Some(s) => {
                         out.push(stats_row("driver rasterizer", s));

@@ -169,6 +169,12 @@ fn profile_zbuffer_json_and_trace() {
         ]
     );
     let z = &p["zbuffer"];
+    let trusted = z["timestamps_trusted"]
+        .as_bool()
+        .expect("timestamps_trusted");
+    if !trusted {
+        assert_eq!(z["driver_over_compute"], z["wall"]["driver_over_compute"]);
+    }
     if !z["driver"].is_null() {
         assert_eq!(z["driver"]["runs"], 2);
         let agreement = num(&z["agreement"]);

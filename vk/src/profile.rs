@@ -155,14 +155,56 @@ impl ZBufferProfile {
             .stats
     }
 
+    /// Whether the GPU timestamps are plausible against the wall clock of the same frames,
+    /// for the compute z-buffer and for the driver's rasterizer (see
+    /// [`timestamps_plausible`]).
+    #[must_use]
+    pub fn timestamps_trusted(&self) -> bool {
+        let driver = match (&self.driver, &self.driver_wall) {
+            (Some(d), Some(w)) => timestamps_plausible(d.median_ns, w.median_ns),
+            _ => true,
+        };
+        timestamps_plausible(self.total().median_ns, self.wall.median_ns) && driver
+    }
+
     /// Speed of the compute z-buffer relative to the driver (`driver median / compute
-    /// median`; above 1 means compute is faster).
+    /// median`; above 1 means compute is faster): from the GPU timestamps when they are
+    /// trusted, from the wall clock of whole frames when they are not.
     #[must_use]
     pub fn ratio(&self) -> Option<f64> {
-        self.driver
-            .as_ref()
-            .map(|d| d.median_ns / self.total().median_ns)
+        if self.timestamps_trusted() {
+            self.driver
+                .as_ref()
+                .map(|d| d.median_ns / self.total().median_ns)
+        } else {
+            self.wall_ratio()
+        }
     }
+
+    /// Driver wall-clock median / compute wall-clock median.
+    #[must_use]
+    pub fn wall_ratio(&self) -> Option<f64> {
+        self.driver_wall
+            .as_ref()
+            .map(|d| d.median_ns / self.wall.median_ns)
+    }
+}
+
+/// How far GPU timestamps may fall below the host wall clock of the same work before they are
+/// not believed: the wall clock also holds uploads, submission and read-back, but a frame
+/// whose dispatches add up to less than a tenth of it was mis-timed (lavapipe can report
+/// sub-millisecond totals for a frame that takes most of a second after another scene ran).
+pub const TIMESTAMP_TRUST_FACTOR: f64 = 10.0;
+
+/// Whether a GPU timestamp median `gpu_ns` is plausible for work whose host wall-clock median
+/// is `wall_ns`: at most the wall clock (5% over for clock granularity) and at least
+/// `wall_ns / TIMESTAMP_TRUST_FACTOR`.
+#[must_use]
+pub fn timestamps_plausible(gpu_ns: f64, wall_ns: f64) -> bool {
+    gpu_ns.is_finite()
+        && wall_ns.is_finite()
+        && gpu_ns <= 1.05 * wall_ns
+        && gpu_ns * TIMESTAMP_TRUST_FACTOR >= wall_ns
 }
 
 /// `warmup` untimed calls of `run`, then `runs` (at least 1) timed ones: the dispatch times of
@@ -210,13 +252,20 @@ pub fn concat_batches(batches: Vec<Vec<DispatchTime>>) -> Vec<DispatchTime> {
     out
 }
 
-/// Profiles the compute z-buffer on `scene`: `warmup` untimed renders, then `runs` timed ones,
-/// then the driver's rasterizer on the same triangles with the same counts.
+/// Profiles the compute z-buffer on `scene` on `ctx`: `warmup` untimed renders, then `runs`
+/// timed ones, then the driver's rasterizer on the same triangles with the same counts, on
+/// `driver_ctx`.
+///
+/// Give the driver a logical device of its own (a second [`Context`] on the same physical
+/// device): on lavapipe, once a graphics pipeline has drawn on a queue, the compute dispatches
+/// submitted to it afterwards get timestamps that are all but equal (a frame of seconds read
+/// as 0.5 ms), so the second scene of a run was mis-timed when both shared one device.
 ///
 /// # Errors
 /// An invalid scene, a limit, a timeout or a failed Vulkan call.
 pub fn profile_zbuffer(
     ctx: &Context,
+    driver_ctx: &Context,
     scene: &Scene,
     warmup: u32,
     runs: u32,
@@ -234,7 +283,7 @@ pub fn profile_zbuffer(
     let wall = Stats::of(&wall[wall.len().saturating_sub(timed.len())..]);
     let prepared = prepare(scene)?;
     let mut driver_wall = None;
-    let (driver_times, agreement) = match DriverRaster::new(ctx) {
+    let (driver_times, agreement) = match DriverRaster::new(driver_ctx) {
         Ok(d) => {
             progress("driver rasterizer");
             let f = &prepared.params;
@@ -537,6 +586,71 @@ pub fn profile_deform_meshes(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn zbuffer_profile(total_ns: f64, wall_ns: f64, driver: Option<(f64, f64)>) -> ZBufferProfile {
+        let run = vec![DispatchTime {
+            label: "zbuffer.vertex".into(),
+            start_ns: 0.0,
+            duration_ns: total_ns,
+        }];
+        ZBufferProfile {
+            device: DeviceInfo {
+                index: 0,
+                name: "test".into(),
+                kind: "cpu".into(),
+                driver: "test".into(),
+                api_version: "1.3.0".into(),
+                max_storage_buffer_range: 1 << 27,
+                max_memory_allocation_size: 1 << 31,
+                device_local_heap: 1 << 32,
+                max_compute_work_group_count: [65535; 3],
+                timestamp_period_ns: 1.0,
+                buffer_int64_atomics: true,
+                geometry_shader: true,
+                subgroup_append: true,
+            },
+            triangles: 1,
+            pixels: 1,
+            stages: stage_stats(std::slice::from_ref(&run)),
+            runs: vec![run],
+            driver: driver.map(|(d, _)| Stats::of(&[d])),
+            driver_times: driver.map(|(d, _)| vec![d]),
+            agreement: None,
+            wall: Stats::of(&[wall_ns]),
+            driver_wall: driver.map(|(_, w)| Stats::of(&[w])),
+        }
+    }
+
+    #[test]
+    fn timestamps_are_trusted_only_within_the_factor_of_the_wall_clock() {
+        assert!(timestamps_plausible(357e6, 529e6));
+        assert!(timestamps_plausible(100.0, 100.0 * TIMESTAMP_TRUST_FACTOR));
+        assert!(!timestamps_plausible(0.5e6, 800e6), "the lavapipe case");
+        assert!(
+            !timestamps_plausible(2.0, 1.0),
+            "more GPU time than wall time"
+        );
+        assert!(!timestamps_plausible(f64::NAN, 1.0));
+        assert!(!timestamps_plausible(1.0, f64::INFINITY));
+    }
+
+    #[test]
+    fn untrusted_timestamps_give_the_wall_clock_ratio() {
+        // Plausible: driver 160 ms / compute 360 ms from the timestamps.
+        let p = zbuffer_profile(360e6, 530e6, Some((160e6, 170e6)));
+        assert!(p.timestamps_trusted());
+        assert_eq!(p.ratio(), Some(160e6 / 360e6));
+        // The compute total is 0.5 ms for an 800 ms frame: wall clock 170 / 800.
+        let p = zbuffer_profile(0.5e6, 800e6, Some((160e6, 170e6)));
+        assert!(!p.timestamps_trusted());
+        assert_eq!(p.ratio(), Some(170e6 / 800e6));
+        // The driver's timestamps are implausible: the same.
+        let p = zbuffer_profile(360e6, 530e6, Some((73e6, 900e6)));
+        assert!(!p.timestamps_trusted());
+        assert_eq!(p.ratio(), Some(900e6 / 530e6));
+        // Without a driver there is no ratio either way.
+        assert_eq!(zbuffer_profile(0.5e6, 800e6, None).ratio(), None);
+    }
 
     #[test]
     fn stats_of_odd_and_even_counts() {

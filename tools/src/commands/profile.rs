@@ -67,6 +67,7 @@ fn scenes(scene: Option<&str>, progress: &Progress) -> Result<Vec<ProfiledScene>
 /// Runs `kernel` on one scene.
 fn profile_one(
     ctx: &Context,
+    driver_ctx: &Context,
     args: &ProfileArgs,
     profiled: &ProfiledScene,
     progress: &Progress,
@@ -91,7 +92,7 @@ fn profile_one(
     let step = |m: &str| progress.stage(format!("{} on {name}: {m}", args.kernel.name()));
     Ok(match args.kernel {
         Kernel::Zbuffer => {
-            let p = profile_zbuffer(ctx, &*frame0()?, warmup, runs, step)?;
+            let p = profile_zbuffer(ctx, driver_ctx, &*frame0()?, warmup, runs, step)?;
             KernelReport::zbuffer(&facts, &p)
         }
         Kernel::Raytrace => {
@@ -166,11 +167,20 @@ pub fn profile(args: &ProfileArgs) -> Result<(), Error> {
     let scenes = scenes(args.scene.as_deref(), &progress)?;
     progress.stage("starting Vulkan".into());
     let ctx = gpu_context(args.device.as_deref())?;
+    // The driver's rasterizer gets a logical device of its own (see `profile_zbuffer`).
+    let driver_ctx = match args.kernel {
+        Kernel::Zbuffer => Some(gpu_context(args.device.as_deref())?),
+        _ => None,
+    };
     let mut profiles = Vec::with_capacity(scenes.len());
     for profiled in &scenes {
-        profiles.push(profile_one(&ctx, args, profiled, &progress)?);
+        let driver = driver_ctx.as_ref().unwrap_or(&ctx);
+        profiles.push(profile_one(&ctx, driver, args, profiled, &progress)?);
     }
     check_validation(&ctx, &progress)?;
+    if let Some(driver) = &driver_ctx {
+        check_validation(driver, &progress)?;
+    }
     let report = ProfileReport {
         schema_version: SCHEMA_VERSION,
         imsynth_version: env!("CARGO_PKG_VERSION").into(),
