@@ -38,7 +38,16 @@ struct RtMaterial {
 };
 
 struct TraceParams {
-    mat4 inv_view_proj;
+    vec4 ray_origin;
+    vec4 origin_dx;
+    vec4 origin_dy;
+    vec4 ray_dir;
+    vec4 dir_dx;
+    vec4 dir_dy;
+    vec4 near_a;
+    vec4 near_b;
+    vec4 far_a;
+    vec4 far_b;
     uint max_depth;
     uint shadows;
     uint node_count;

@@ -41,15 +41,33 @@ void add(inout Lighting a, Lighting c) {
     a.specular += c.specular;
 }
 
+// Narrows (t_min, t_max] to a + t b >= 0 (a and b affine in the pixel index).
+void clip_to_plane(vec4 pa, vec4 pb, float x, float y, inout float t_min, inout float t_max) {
+    precise float a = (pa.x + x * pa.y) + y * pa.z;
+    precise float b = (pb.x + x * pb.y) + y * pb.z;
+    precise float t = -a / b;
+    if (b > 0.0) {
+        t_min = max(t_min, t);
+    } else if (b < 0.0) {
+        t_max = min(t_max, t);
+    } else if (a < 0.0) {
+        t_min = FLT_MAX;
+        t_max = -FLT_MAX;
+    }
+}
+
+// The primary ray through the centre of pixel (x, y), affine in the pixel index, clipped to the
+// near and far planes (coefficients computed in f64 on the CPU: whitted::primary_rays).
 Ray camera_ray(uint x, uint y) {
-    precise float px = (float(x) + 0.5) * (2.0 / float(scene_frame.width)) - 1.0;
-    precise float py = (float(y) + 0.5) * (2.0 / float(scene_frame.height)) - 1.0;
-    vec4 near_p = mat_mul(params.inv_view_proj, vec4(px, py, 0.0, 1.0));
-    vec4 far_p = mat_mul(params.inv_view_proj, vec4(px, py, 1.0, 1.0));
-    precise vec3 o = near_p.xyz / near_p.w;
-    precise vec3 f = far_p.xyz / far_p.w;
-    precise vec3 d = f - o;
-    return Ray(o, 0.0, d, 1.0);
+    float fx = float(x);
+    float fy = float(y);
+    precise vec3 o = (params.ray_origin.xyz + params.origin_dx.xyz * fx) + params.origin_dy.xyz * fy;
+    precise vec3 d = (params.ray_dir.xyz + params.dir_dx.xyz * fx) + params.dir_dy.xyz * fy;
+    float t_min = -FLT_MAX;
+    float t_max = infinity();
+    clip_to_plane(params.near_a, params.near_b, fx, fy, t_min, t_max);
+    clip_to_plane(params.far_a, params.far_b, fx, fy, t_min, t_max);
+    return Ray(o, t_min, d, t_max);
 }
 
 vec3 offset_ray(vec3 p, vec3 n) {

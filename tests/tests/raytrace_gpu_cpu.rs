@@ -263,7 +263,7 @@ fn primary_edge_weight(ts: &TraceScene, i: usize) -> f32 {
     let (x, y) = (i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(
         &ts.accel(),
-        &camera_ray(f, &ts.params, x, y),
+        &camera_ray(&ts.params, x, y),
         f.cull_backfaces != 0,
     );
     if h.tri == NO_HIT {
@@ -637,7 +637,7 @@ fn ray_queries_equal_cpu_on_a_triangle_soup() {
 /// Hit point of the primary ray of pixel `i` (CPU).
 fn primary_point(ts: &TraceScene, i: usize) -> Option<(Vec3, u32)> {
     let f = &ts.prepared.params;
-    let r = camera_ray(f, &ts.params, i as u32 % f.width, i as u32 / f.width);
+    let r = camera_ray(&ts.params, i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(&ts.accel(), &r, false);
     (h.tri != NO_HIT).then(|| {
         (

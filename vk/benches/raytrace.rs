@@ -166,11 +166,10 @@ fn main() {
         let ts = prepare(&scene, &trace_options).expect("prepare");
         let stats = ts.bvh.stats;
         let accel = ts.accel();
-        let f = &ts.prepared.params;
         let primary: Vec<Ray> = (0..SIDE)
             .step_by(step)
             .flat_map(|y| (0..SIDE).step_by(step).map(move |x| (x, y)))
-            .map(|(x, y)| camera_ray(f, &ts.params, x, y))
+            .map(|(x, y)| camera_ray(&ts.params, x, y))
             .collect();
         let hits: Vec<Hit> = primary
             .iter()

@@ -390,7 +390,7 @@ pub fn profile_raytrace(
     let cull = f.cull_backfaces != 0;
     let primary_rays: Vec<Ray> = (0..f.height)
         .flat_map(|y| (0..f.width).map(move |x| (x, y)))
-        .map(|(x, y)| camera_ray(f, &ts.params, x, y))
+        .map(|(x, y)| camera_ray(&ts.params, x, y))
         .collect();
     let (primary_runs, hits) = timed_runs("primary rays", warmup, runs, &mut progress, || {
         batched(&primary_rays, |r| tracer.closest_hits(&accel, r, cull))

@@ -3,7 +3,6 @@
 //! `shaders/raytrace/raytrace.glsl` under std430 rules. The sizes are tested below;
 //! `tests/tests/raytrace_gpu_cpu.rs` checks every field end to end (GPU results equal the CPU's).
 
-use crate::gpu_scene::layout::Mat4Columns;
 use bytemuck::{Pod, Zeroable};
 
 /// A triangle in BVH leaf order (GLSL `RtTriangle`, 48 bytes): world-space vertices and the
@@ -40,13 +39,36 @@ pub struct RtMaterial {
     pub pad: u32,
 }
 
-/// Per-frame ray-tracing constants (GLSL `TraceParams`, 80 bytes), beside the z-buffer's
-/// `SceneParams`.
+/// Per-frame ray-tracing constants (GLSL `TraceParams`, 176 bytes), beside the z-buffer's
+/// `SceneParams`. The primary ray of pixel `(x, y)` is affine in the pixel index
+/// (`whitted::primary_rays` computes the coefficients in f64 from the camera):
+/// `origin = ray_origin + x origin_dx + y origin_dy`, `dir = ray_dir + x dir_dx + y dir_dy`,
+/// and its value of the clip plane `k` (near: clip `z >= 0`; far: clip `w - z >= 0`) at
+/// `origin + t dir` is `a + t b`, with `a = a0 + x ax + y ay` stored as `(a0, ax, ay, 0)` in
+/// `near_a`/`far_a` and `b` likewise in `near_b`/`far_b`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct TraceParams {
-    /// Inverse of `view_proj` (clip to world), column-major.
-    pub inv_view_proj: Mat4Columns,
+    /// Origin of the primary ray of pixel (0, 0) (xyz), w unused.
+    pub ray_origin: [f32; 4],
+    /// Change of the origin per pixel to the right.
+    pub origin_dx: [f32; 4],
+    /// Change of the origin per pixel down.
+    pub origin_dy: [f32; 4],
+    /// Direction of the primary ray of pixel (0, 0) (xyz), w unused.
+    pub ray_dir: [f32; 4],
+    /// Change of the direction per pixel to the right.
+    pub dir_dx: [f32; 4],
+    /// Change of the direction per pixel down.
+    pub dir_dy: [f32; 4],
+    /// Near-plane value of the ray origin: `(a0, ax, ay, 0)`.
+    pub near_a: [f32; 4],
+    /// Near-plane rate along the ray direction: `(b0, bx, by, 0)`.
+    pub near_b: [f32; 4],
+    /// Far-plane value of the ray origin: `(a0, ax, ay, 0)`.
+    pub far_a: [f32; 4],
+    /// Far-plane rate along the ray direction: `(b0, bx, by, 0)`.
+    pub far_b: [f32; 4],
     /// Largest number of reflection/refraction bounces after the primary hit.
     pub max_depth: u32,
     /// 1 to cast shadow rays, 0 to light every point by every light.
@@ -98,7 +120,7 @@ mod tests {
     fn sizes_follow_std430() {
         assert_eq!(std::mem::size_of::<RtTriangle>(), 48);
         assert_eq!(std::mem::size_of::<RtMaterial>(), 16);
-        assert_eq!(std::mem::size_of::<TraceParams>(), 80);
+        assert_eq!(std::mem::size_of::<TraceParams>(), 176);
         assert_eq!(std::mem::size_of::<Ray>(), 32);
         assert_eq!(std::mem::size_of::<Hit>(), 16);
     }

@@ -19,7 +19,7 @@ pub use whitted::{trace_pixel, TraceInputs, TracedPixel, MAX_TRACE_DEPTH};
 
 use crate::bvh::{build, Bvh, BvhError, BvhOptions};
 use crate::framebuffer::Framebuffer;
-use crate::gpu_scene::prepare::{columns, prepare as prepare_raster, Prepared};
+use crate::gpu_scene::prepare::{prepare as prepare_raster, Prepared};
 use crate::scene::{Scene, SceneError};
 use glam::Vec3;
 
@@ -70,8 +70,8 @@ pub enum TraceError {
         /// What is wrong.
         reason: String,
     },
-    /// The view-projection matrix has no usable inverse.
-    #[error("the camera's view-projection matrix is singular")]
+    /// The view-projection matrix has no usable inverse, or its primary rays are degenerate.
+    #[error("the camera's view-projection matrix is singular or gives no primary rays")]
     Camera,
 }
 
@@ -157,12 +157,8 @@ pub fn prepare(scene: &Scene, options: &TraceOptions) -> Result<TraceScene, Trac
             ..RtMaterial::default()
         });
     }
-    let view_proj = scene.camera.projection * scene.camera.view;
-    let det = view_proj.determinant();
-    let inverse = view_proj.inverse();
-    if det == 0.0 || !det.is_finite() || !inverse.is_finite() {
-        return Err(TraceError::Camera);
-    }
+    let rays = whitted::primary_rays(&scene.camera, scene.width, scene.height)
+        .ok_or(TraceError::Camera)?;
     let world = world_triangles(&prepared);
     let bvh = build(&world, &options.bvh)?;
     let triangles = bvh
@@ -180,8 +176,19 @@ pub fn prepare(scene: &Scene, options: &TraceOptions) -> Result<TraceScene, Trac
             }
         })
         .collect();
+    let [ray_origin, origin_dx, origin_dy, ray_dir, dir_dx, dir_dy, near_a, near_b, far_a, far_b] =
+        rays;
     let params = TraceParams {
-        inv_view_proj: columns(&inverse),
+        ray_origin,
+        origin_dx,
+        origin_dy,
+        ray_dir,
+        dir_dx,
+        dir_dy,
+        near_a,
+        near_b,
+        far_a,
+        far_b,
         max_depth: options.max_depth,
         shadows: u32::from(options.shadows),
         node_count: bvh.nodes.len() as u32,

@@ -2,12 +2,23 @@
 //! names, same operations in the same order, one pixel per invocation).
 //!
 //! # Primary rays (course VIII.4.4.1)
-//! Pixel `(x, y)` has NDC `((x + 0.5) 2/W - 1, (y + 0.5) 2/H - 1)` (Vulkan: y down). Its
-//! points at depth 0 and 1, unprojected by the inverse view-projection, give the ray
-//! `origin = near`, `dir = far - near`, `t` in `(0, 1]`: a pixel-centre ray for every camera
-//! (converging for perspective, parallel for parallel projections, oblique for oblique ones),
-//! clipped to the same near and far planes as the z-buffer's. Back faces are skipped when the
-//! scene culls them (primary rays only).
+//! Every pixel's ray goes through its centre, NDC `((x + 0.5) 2/W - 1, (y + 0.5) 2/H - 1)`
+//! (Vulkan: y down), and is built in f64 from the camera alone ([`primary_rays`]), so that it
+//! does not depend on the near and far planes. With `M = (projection view)^-1`, the clip-space
+//! point `(0, 0, 1, 0)` maps to `B = M (0, 0, 1, 0)`: the centre of projection (`B_w != 0`, a
+//! perspective camera) or the common direction of the projectors (`B_w = 0`, parallel and
+//! oblique projections). The pixel's points on the near plane are `A = M (px, py, 0, 1)`,
+//! affine in `(px, py)`. A perspective ray starts at the eye `B / B_w` along
+//! `sign(A_w B_w) (A_xyz B_w - B_xyz A_w)`, which is linear in `(px, py)`; a parallel ray
+//! runs along `B_xyz` from its point `A / A_w` on the near plane (the window), which is affine
+//! in `(px, py)` since `A_w` is constant (the traversal takes `t >= 0`). Both are
+//! scaled by one factor (unit direction at NDC `(0, 0)`) and rewritten per pixel index, so the
+//! shader evaluates `origin = o0 + x ox + y oy` and `dir = d0 + x dx + y dy` in f32. The ray
+//! keeps the z-buffer's depth range by clipping `t` to the near and far planes: with the
+//! world-space plane `P` (row 2 of `projection view` for clip `z >= 0`, row 3 minus row 2 for
+//! `w - z >= 0`, scaled to a unit normal), `P(origin + t dir) = a + t b` is `>= 0` inside,
+//! `t >= -a/b` where `b > 0` and `t <= -a/b` where `b < 0`; `a` and `b` are affine in the pixel
+//! index too. Back faces are skipped when the scene culls them (primary rays only).
 //!
 //! # Local illumination and shadows (course IX.4-IX.7)
 //! A primary hit is shaded exactly as the z-buffer's resolve stage shades its pixel (flat at
@@ -47,10 +58,11 @@
 use super::intersect::{closest_hit, occluded, Accel};
 use super::layout::{Hit, Ray, RtMaterial, TraceParams, NO_HIT};
 use crate::gpu_scene::layout::{light_kind, GpuLight, GpuMaterial, SceneParams, TriInfo};
+use crate::scene::Camera;
 use crate::shade::{ambient_term, light_term, sample_bilinear, Lighting};
 use crate::zbuffer::resolve::view_vector;
 use crate::zbuffer::vertex::mat_mul;
-use glam::{Vec2, Vec3};
+use glam::{DVec3, DVec4, Vec2, Vec3};
 
 /// Largest `max_depth` (bounces after the primary hit) the fixed stack supports.
 pub const MAX_TRACE_DEPTH: u32 = 8;
@@ -120,20 +132,124 @@ fn interpolate3(v: [Vec3; 3], b: [f32; 3]) -> Vec3 {
     v[0] * b[0] + v[1] * b[1] + v[2] * b[2]
 }
 
-/// The primary ray of pixel `(x, y)`: near and far points of its centre unprojected.
+/// The per-image coefficients of the primary rays (see the module docs), computed in f64 from
+/// `camera` for a `width` x `height` image; `None` when the view-projection is singular or a
+/// coefficient is not finite.
 #[must_use]
-pub fn camera_ray(frame: &SceneParams, params: &TraceParams, x: u32, y: u32) -> Ray {
-    let px = (x as f32 + 0.5) * (2.0 / frame.width as f32) - 1.0;
-    let py = (y as f32 + 0.5) * (2.0 / frame.height as f32) - 1.0;
-    let near = mat_mul(&params.inv_view_proj, [px, py, 0.0, 1.0]);
-    let far = mat_mul(&params.inv_view_proj, [px, py, 1.0, 1.0]);
-    let o = Vec3::new(near[0], near[1], near[2]) / near[3];
-    let f = Vec3::new(far[0], far[1], far[2]) / far[3];
+pub fn primary_rays(camera: &Camera, width: u32, height: u32) -> Option<[[f32; 4]; 10]> {
+    let view_proj = camera.projection * camera.view;
+    let det = view_proj.determinant();
+    let m = view_proj.inverse();
+    if det == 0.0 || !det.is_finite() || !m.is_finite() {
+        return None;
+    }
+    let b = m * DVec4::Z;
+    let near_point = |px: f64, py: f64| m * DVec4::new(px, py, 0.0, 1.0);
+    // Origin and (unscaled) direction at NDC (px, py), each affine in (px, py).
+    let ray_at = |px: f64, py: f64| -> (DVec3, DVec3) {
+        let a = near_point(px, py);
+        if camera.parallel {
+            (a.truncate() / a.w, b.truncate())
+        } else {
+            let sign = (a.w * b.w).signum();
+            (
+                b.truncate() / b.w,
+                (a.truncate() * b.w - b.truncate() * a.w) * sign,
+            )
+        }
+    };
+    let (o_c, d_c) = ray_at(0.0, 0.0);
+    let (o_x, d_x) = ray_at(1.0, 0.0);
+    let (o_y, d_y) = ray_at(0.0, 1.0);
+    let scale = 1.0 / d_c.length();
+    // NDC steps per unit px and py.
+    let (o_px, o_py) = (o_x - o_c, o_y - o_c);
+    let (d_px, d_py) = ((d_x - d_c) * scale, (d_y - d_c) * scale);
+    let d_c = d_c * scale;
+    // px = (1/W - 1) + x (2/W): coefficients per pixel index.
+    let (w, h) = (f64::from(width), f64::from(height));
+    let at_pixel_0 =
+        |c: DVec3, px: DVec3, py: DVec3| c + px * (1.0 / w - 1.0) + py * (1.0 / h - 1.0);
+    let o0 = at_pixel_0(o_c, o_px, o_py);
+    let (ox, oy) = (o_px * (2.0 / w), o_py * (2.0 / h));
+    let d0 = at_pixel_0(d_c, d_px, d_py);
+    let (dx, dy) = (d_px * (2.0 / w), d_py * (2.0 / h));
+    let unit_plane = |p: DVec4| p / p.truncate().length();
+    let near = unit_plane(view_proj.row(2));
+    let far = unit_plane(view_proj.row(3) - view_proj.row(2));
+    let plane_a = |p: DVec4| {
+        [
+            p.truncate().dot(o0) + p.w,
+            p.truncate().dot(ox),
+            p.truncate().dot(oy),
+            0.0,
+        ]
+    };
+    let plane_b = |p: DVec4| {
+        [
+            p.truncate().dot(d0),
+            p.truncate().dot(dx),
+            p.truncate().dot(dy),
+            0.0,
+        ]
+    };
+    let v3 = |v: DVec3| [v.x, v.y, v.z, 0.0];
+    let out = [
+        v3(o0),
+        v3(ox),
+        v3(oy),
+        v3(d0),
+        v3(dx),
+        v3(dy),
+        plane_a(near),
+        plane_b(near),
+        plane_a(far),
+        plane_b(far),
+    ]
+    .map(|c: [f64; 4]| c.map(|v| v as f32));
+    out.iter().flatten().all(|v| v.is_finite()).then_some(out)
+}
+
+/// `c0 + x cx + y cy` per component, left to right.
+fn affine3(c0: [f32; 4], cx: [f32; 4], cy: [f32; 4], x: f32, y: f32) -> Vec3 {
+    (xyz(c0) + xyz(cx) * x) + xyz(cy) * y
+}
+
+/// Narrows `(t_min, t_max]` to the side of a clip plane where `a + t b >= 0`, with
+/// `a = pa[0] + x pa[1] + y pa[2]` and `b` likewise from `pb`; empty when `b = 0` and `a < 0`.
+fn clip_to_plane(pa: [f32; 4], pb: [f32; 4], x: f32, y: f32, t: &mut (f32, f32)) {
+    let a = (pa[0] + x * pa[1]) + y * pa[2];
+    let b = (pb[0] + x * pb[1]) + y * pb[2];
+    if b > 0.0 {
+        t.0 = t.0.max(-a / b);
+    } else if b < 0.0 {
+        t.1 = t.1.min(-a / b);
+    } else if a < 0.0 {
+        *t = (f32::MAX, -f32::MAX);
+    }
+}
+
+/// The primary ray of pixel `(x, y)`: through the pixel centre, `t` clipped to the near and
+/// far planes (see the module docs).
+#[must_use]
+pub fn camera_ray(params: &TraceParams, x: u32, y: u32) -> Ray {
+    let (fx, fy) = (x as f32, y as f32);
+    let o = affine3(
+        params.ray_origin,
+        params.origin_dx,
+        params.origin_dy,
+        fx,
+        fy,
+    );
+    let d = affine3(params.ray_dir, params.dir_dx, params.dir_dy, fx, fy);
+    let mut t = (-f32::MAX, f32::INFINITY);
+    clip_to_plane(params.near_a, params.near_b, fx, fy, &mut t);
+    clip_to_plane(params.far_a, params.far_b, fx, fy, &mut t);
     Ray {
         origin: o.to_array(),
-        t_min: 0.0,
-        dir: (f - o).to_array(),
-        t_max: 1.0,
+        t_min: t.0,
+        dir: d.to_array(),
+        t_max: t.1,
     }
 }
 
@@ -344,7 +460,7 @@ struct Pending {
 #[must_use]
 pub fn trace_pixel(inp: &TraceInputs<'_>, x: u32, y: u32) -> TracedPixel {
     let f = inp.scene;
-    let ray0 = camera_ray(f, inp.params, x, y);
+    let ray0 = camera_ray(inp.params, x, y);
     let hit0 = closest_hit(&inp.accel, &ray0, f.cull_backfaces != 0);
     let mut out = TracedPixel {
         color: f.background,
