@@ -319,26 +319,64 @@ mod tests {
         assert!(mesh.normals.iter().all(|n| n.y > 0.0), "normals face up");
     }
 
+    /// Extents from tiny to huge, each side on its own (non-square cells).
+    fn extent() -> impl Strategy<Value = DVec2> {
+        let side = prop_oneof![1e-3..1.0f64, 1.0..1e3f64, 1e3..1e7f64];
+        (side.clone(), side).prop_map(|(x, z)| DVec2::new(x, z))
+    }
+
+    /// Amplitudes from tiny to huge (heights are signed: `amplitude * U`, `U` in `[-1, 1)`).
+    fn amplitude() -> impl Strategy<Value = f64> {
+        prop_oneof![1e-3..1.0f64, 1.0..1e3f64, 1e3..1e9f64]
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(32))]
+        #![proptest_config(ProptestConfig::with_cases(64))]
         #[test]
-        fn same_seed_same_terrain(seed: u64, hurst in 0.0..=1.0f64, levels in 1u32..6, ds: bool) {
+        fn same_seed_same_terrain(seed: u64, hurst in 0.0..=1.0f64, levels in 1u32..6, ds: bool, size in extent(), amplitude in amplitude()) {
             let method = if ds { Subdivision::DiamondSquare } else { Subdivision::MidpointDisplacement };
-            let a = fractal_heightfield(levels, DVec2::ONE, 3.0, hurst, seed, method).unwrap();
-            let b = fractal_heightfield(levels, DVec2::ONE, 3.0, hurst, seed, method).unwrap();
+            let a = fractal_heightfield(levels, size, amplitude, hurst, seed, method).unwrap();
+            let b = fractal_heightfield(levels, size, amplitude, hurst, seed, method).unwrap();
             prop_assert_eq!(fingerprint(&a), fingerprint(&b));
-            let c = fractal_heightfield(levels, DVec2::ONE, 3.0, hurst, seed ^ 1, method).unwrap();
+            let c = fractal_heightfield(levels, size, amplitude, hurst, seed ^ 1, method).unwrap();
             prop_assert_ne!(fingerprint(&a), fingerprint(&c));
         }
 
         #[test]
-        fn displacement_is_bounded_by_the_geometric_series(seed: u64, hurst in 0.0..=1.0f64, levels in 1u32..6) {
+        fn displacement_is_bounded_by_the_geometric_series(seed: u64, hurst in 0.0..=1.0f64, levels in 1u32..6, size in extent(), amplitude in amplitude()) {
             // |h| <= amplitude * sum_(l=0..levels) r^l: each new point is a mean of bounded
             // values plus a displacement bounded by amplitude r^l.
-            let f = fractal_heightfield(levels, DVec2::ONE, 2.0, hurst, seed, Subdivision::DiamondSquare).unwrap();
+            let f = fractal_heightfield(levels, size, amplitude, hurst, seed, Subdivision::DiamondSquare).unwrap();
             let r = 2f64.powf(-hurst);
-            let bound: f64 = (0..=levels).map(|l| 2.0 * r.powi(l as i32)).sum();
-            prop_assert!(f.heights().iter().all(|h| h.abs() <= bound + 1e-12));
+            let bound: f64 = (0..=levels).map(|l| amplitude * r.powi(l as i32)).sum();
+            prop_assert!(f.heights().iter().all(|h| h.abs() <= bound * (1.0 + 1e-12)));
+        }
+
+        #[test]
+        fn heightfield_mesh_stands_on_the_grid(seed: u64, levels in 1u32..6, size in extent(), amplitude in amplitude()) {
+            // Sample (i, j) at (i size.x / n, h, j size.z / n), n = 2^levels; every triangle
+            // counter-clockwise from above, every normal pointing up.
+            let f = fractal_heightfield(levels, size, amplitude, 0.5, seed, Subdivision::MidpointDisplacement).unwrap();
+            let n = 1usize << levels;
+            prop_assert_eq!(f.cell(), size / n as f64);
+            let mesh = f.to_mesh().unwrap();
+            mesh.validate().unwrap();
+            for j in 0..=n {
+                for i in 0..=n {
+                    let p = mesh.positions[j * (n + 1) + i].as_dvec3();
+                    let expected = DVec3::new(
+                        i as f64 * size.x / n as f64,
+                        f.height(i, j).unwrap(),
+                        j as f64 * size.y / n as f64,
+                    );
+                    prop_assert!((p - expected).abs().max_element() <= 1e-6 * expected.abs().max_element().max(1e-30), "{p} vs {expected}");
+                }
+            }
+            prop_assert!(mesh.normals.iter().all(|v| v.y > 0.0));
+            for t in &mesh.triangles {
+                let [a, b, c] = t.map(|v| mesh.positions[v as usize].as_dvec3());
+                prop_assert!((b - a).cross(c - a).y > 0.0, "counter-clockwise from above");
+            }
         }
     }
 }

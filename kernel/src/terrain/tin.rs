@@ -4,14 +4,16 @@
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
-use spade::handles::{FixedFaceHandle, InnerTag};
+use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use super::{grid_triangles_to_mesh, HeightField, TerrainError};
 use crate::mesh::Mesh;
 
 /// A triangulated irregular network on a height field's grid: a subset of the grid samples
-/// and their Delaunay triangulation in the grid's `(i, j)` plane.
+/// and their Delaunay triangulation in the world's `(x, z)` plane (sample `(i, j)` at
+/// `(i cell.x, j cell.y)`), so that it is Delaunay for the terrain as it is seen, non-square
+/// cells included.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Tin {
     columns: usize,
@@ -206,6 +208,7 @@ impl Queue {
     fn rescan(
         &mut self,
         tri: &DelaunayTriangulation<Point2<f64>>,
+        grid: &[[u32; 2]],
         field: &HeightField,
         face: FixedFaceHandle<InnerTag>,
     ) {
@@ -214,12 +217,12 @@ impl Queue {
             self.candidates.resize(k + 1, Candidate::default());
             self.versions.resize(k + 1, 0);
         }
-        let corners = tri.face(face).positions().map(|p| {
-            let (x, y) = (p.x as i64, p.y as i64);
+        let corners = tri.face(face).vertices().map(|v| {
+            let [i, j] = grid[v.fix().index()];
             Corner {
-                x,
-                y,
-                z: field.heights[y as usize * field.columns + x as usize],
+                x: i64::from(i),
+                y: i64::from(j),
+                z: field.heights[j as usize * field.columns + i as usize],
             }
         });
         let candidate = scan(&field.heights, field.columns, &self.offsets, corners);
@@ -235,23 +238,51 @@ impl Queue {
     }
 }
 
+/// Inserts grid sample `[i, j]` at its world position `(i cell.x, j cell.y)` and records its
+/// grid index under spade's vertex index (vertices are numbered in insertion order).
+fn insert_sample(
+    tri: &mut DelaunayTriangulation<Point2<f64>>,
+    grid: &mut Vec<[u32; 2]>,
+    cell: glam::DVec2,
+    sample: [u32; 2],
+    hint: Option<FixedVertexHandle>,
+) -> Result<FixedVertexHandle, TerrainError> {
+    let p = Point2::new(f64::from(sample[0]) * cell.x, f64::from(sample[1]) * cell.y);
+    let v = match hint {
+        Some(h) => tri.insert_with_hint(p, h),
+        None => tri.insert(p),
+    }
+    .map_err(|e| TerrainError::Triangulation(format!("sample {sample:?} at {p:?}: {e:?}")))?;
+    if v.index() != grid.len() {
+        return Err(TerrainError::Triangulation(format!(
+            "sample {sample:?} at {p:?} coincides with vertex {}",
+            v.index()
+        )));
+    }
+    grid.push(sample);
+    Ok(v)
+}
+
 /// Greedy insertion (Garland and Heckbert 1995, algorithm III): start from the Delaunay
 /// triangulation of the grid's four corners, then repeatedly insert the grid sample with the
 /// largest vertical error `|h(i, j) - tin(i, j)|` (the TIN linear on each triangle), until that
 /// error is at most `max_error` or the network has `max_vertices` vertices.
 ///
 /// Each triangle keeps its worst sample (found by scanning the grid samples inside it, edges
-/// included, with exact integer edge tests) in a priority queue with lazy invalidation; after
-/// an insertion only the triangles around the new vertex, the ones the Delaunay update created
-/// or changed, are rescanned. The triangulation is spade's, in grid coordinates `(i, j)`
-/// (integers, so its exact predicates decide every case); cocircular grid points make the
+/// included, with exact integer edge tests on the grid indices: a positive scaling of each axis
+/// keeps every sample on the same side of every edge) in a priority queue with lazy
+/// invalidation; after an insertion only the triangles around the new vertex, the ones the
+/// Delaunay update created or changed, are rescanned. The triangulation is spade's, of the
+/// world positions `(i cell.x, j cell.y)` (spade's predicates are exact on these f64 values),
+/// so the network is Delaunay in world space for any cell shape; cocircular points make the
 /// Delaunay triangulation non-unique and spade picks one. Ties between equal errors go to the
 /// first sample in row-major order within a triangle and to the lower face index in the queue,
 /// so the result is deterministic.
 ///
 /// # Errors
 /// [`TerrainError::InvalidParameter`] for a negative or non-finite `max_error`,
-/// [`TerrainError::InvalidCount`] for `max_vertices` below 4.
+/// [`TerrainError::InvalidCount`] for `max_vertices` below 4, [`TerrainError::Triangulation`]
+/// when spade refuses a world position (beyond its coordinate range).
 pub fn greedy_tin(
     field: &HeightField,
     max_error: f64,
@@ -273,11 +304,12 @@ pub fn greedy_tin(
             value: max_vertices,
         });
     }
-    let failed = |e: spade::InsertionError| TerrainError::Triangulation(format!("{e:?}"));
     let mut tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
-    let (cx, cy) = ((field.columns - 1) as f64, (field.rows - 1) as f64);
-    for (x, y) in [(0.0, 0.0), (cx, 0.0), (0.0, cy), (cx, cy)] {
-        tri.insert(Point2::new(x, y)).map_err(failed)?;
+    let mut grid: Vec<[u32; 2]> = Vec::new();
+    // Grid sizes are at most MAX_GRID_SAMPLES / 2 (HeightField::new), so they fit u32.
+    let (cx, cy) = ((field.columns - 1) as u32, (field.rows - 1) as u32);
+    for sample in [[0, 0], [cx, 0], [0, cy], [cx, cy]] {
+        insert_sample(&mut tri, &mut grid, field.cell, sample, None)?;
     }
     let offsets = (0..field.columns).map(|k| k as f64).collect();
     let mut queue = Queue {
@@ -289,7 +321,7 @@ pub fn greedy_tin(
     };
     let initial: Vec<_> = tri.fixed_inner_faces().collect();
     for face in initial {
-        queue.rescan(&tri, field, face);
+        queue.rescan(&tri, &grid, field, face);
     }
     let mut star = Vec::new();
     while tri.num_vertices() < max_vertices {
@@ -299,9 +331,7 @@ pub fn greedy_tin(
         }
         let c = queue.candidates[entry.face.index()];
         let hint = tri.face(entry.face).vertices()[0].fix();
-        let v = tri
-            .insert_with_hint(Point2::new(f64::from(c.x), f64::from(c.y)), hint)
-            .map_err(failed)?;
+        let v = insert_sample(&mut tri, &mut grid, field.cell, [c.x, c.y], Some(hint))?;
         star.clear();
         star.extend(
             tri.vertex(v)
@@ -310,13 +340,9 @@ pub fn greedy_tin(
                 .map(|f| f.fix()),
         );
         for &face in &star {
-            queue.rescan(&tri, field, face);
+            queue.rescan(&tri, &grid, field, face);
         }
     }
-    let vertices = tri
-        .vertices()
-        .map(|v| [v.position().x as u32, v.position().y as u32])
-        .collect();
     let triangles = tri
         .inner_faces()
         .map(|f| f.vertices().map(|v| v.fix().index() as u32))
@@ -328,7 +354,7 @@ pub fn greedy_tin(
     Ok(Tin {
         columns: field.columns,
         rows: field.rows,
-        vertices,
+        vertices: grid,
         triangles,
         max_error,
     })
@@ -382,6 +408,83 @@ mod tests {
             Subdivision::DiamondSquare,
         )
         .unwrap()
+    }
+
+    /// Cells `(a 2^e, b 2^(e + d))` as integer multiples of the unit `2^min(e, e + d)`: the
+    /// world positions of the samples are then exact in f64 and, in that unit, integers.
+    #[derive(Clone, Copy, Debug)]
+    struct DyadicCells {
+        a: i128,
+        b: i128,
+        e: i32,
+        d: i32,
+    }
+
+    impl DyadicCells {
+        fn cell(self) -> DVec2 {
+            DVec2::new(
+                self.a as f64 * 2f64.powi(self.e),
+                self.b as f64 * 2f64.powi(self.e + self.d),
+            )
+        }
+
+        /// World position of grid sample `[i, j]` in units of `2^min(e, e + d)`.
+        fn world(self, v: [u32; 2]) -> [i128; 2] {
+            let (sx, sy) = if self.d >= 0 {
+                (0, self.d)
+            } else {
+                (-self.d, 0)
+            };
+            [
+                (i128::from(v[0]) * self.a) << sx,
+                (i128::from(v[1]) * self.b) << sy,
+            ]
+        }
+    }
+
+    fn cells() -> impl Strategy<Value = DyadicCells> {
+        (1i128..=64, 1i128..=64, -20i32..=20, -6i32..=6).prop_map(|(a, b, e, d)| DyadicCells {
+            a,
+            b,
+            e,
+            d,
+        })
+    }
+
+    /// A fractal field on `cells` of amplitude `amplitude` (negative heights included).
+    fn terrain_on(
+        levels: u32,
+        seed: u64,
+        hurst: f64,
+        c: DyadicCells,
+        amplitude: f64,
+    ) -> HeightField {
+        let n = f64::from(1u32 << levels);
+        fractal_heightfield(
+            levels,
+            c.cell() * n,
+            amplitude,
+            hurst,
+            seed,
+            Subdivision::DiamondSquare,
+        )
+        .unwrap()
+    }
+
+    /// Every triangle's circumcircle, in world space, has no vertex strictly inside (exact).
+    fn assert_world_delaunay(tin: &Tin, c: DyadicCells) -> Result<(), TestCaseError> {
+        let points: Vec<[i128; 2]> = tin.vertices().iter().map(|&v| c.world(v)).collect();
+        for &t in tin.triangles() {
+            let [a, b, cc] = t.map(|v| points[v as usize]);
+            prop_assert!(orient(a, b, cc) > 0, "triangle {t:?} not counter-clockwise");
+            for &d in &points {
+                prop_assert!(
+                    incircle(a, b, cc, d) <= 0,
+                    "vertex {d:?} inside the world circumcircle of {t:?} ({c:?})"
+                );
+            }
+        }
+        Ok(())
     }
 
     fn corners(tin: &Tin, t: [u32; 3]) -> [[i128; 2]; 3] {
@@ -472,29 +575,67 @@ mod tests {
         }
     }
 
+    #[test]
+    fn tin_is_delaunay_in_world_space_on_anisotropic_cells() {
+        // extent [8, 12] on a 129 x 129 grid: cells 1/16 by 3/32, in units of 1/32 (2, 3).
+        // Triangulated in grid space, 570 of this kind of network's edges failed the test.
+        let c = DyadicCells {
+            a: 1,
+            b: 3,
+            e: -4,
+            d: -1,
+        };
+        assert_eq!(c.cell() * 128.0, DVec2::new(8.0, 12.0));
+        let field = fractal_heightfield(
+            7,
+            DVec2::new(8.0, 12.0),
+            1.0,
+            0.7,
+            7,
+            Subdivision::DiamondSquare,
+        )
+        .unwrap();
+        let tin = greedy_tin(&field, 0.02, usize::MAX).unwrap();
+        assert!(
+            tin.vertices().len() > 500,
+            "{} vertices",
+            tin.vertices().len()
+        );
+        assert_world_delaunay(&tin, c).unwrap();
+    }
+
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(24))]
+        #![proptest_config(ProptestConfig::with_cases(64))]
 
         #[test]
-        fn tin_vertical_error_at_most_epsilon(seed: u64, levels in 2u32..6, hurst in 0.2..1.0f64, eps in 0.05..3.0f64) {
-            let field = terrain(levels, seed, hurst);
+        fn tin_vertical_error_at_most_epsilon(
+            seed: u64,
+            levels in 2u32..6,
+            hurst in 0.2..1.0f64,
+            eps in 0.005..0.3f64,
+            c in cells(),
+            amplitude in prop_oneof![0.01..10.0f64, 1e3..1e9f64],
+        ) {
+            let field = terrain_on(levels, seed, hurst, c, amplitude);
+            let eps = eps * amplitude;
             let tin = greedy_tin(&field, eps, usize::MAX).unwrap();
             let measured = independent_max_error(&field, &tin);
-            prop_assert!(measured <= eps + 1e-12, "max error {measured} > {eps}");
-            prop_assert!((measured - tin.max_error()).abs() <= 1e-12);
+            let slack = 1e-12 * amplitude;
+            prop_assert!(measured <= eps + slack, "max error {measured} > {eps}");
+            prop_assert!((measured - tin.max_error()).abs() <= slack);
         }
 
         #[test]
-        fn tin_is_delaunay(seed: u64, levels in 2u32..5, eps in 0.0..2.0f64) {
-            let field = terrain(levels, seed, 0.5);
-            let tin = greedy_tin(&field, eps, usize::MAX).unwrap();
-            let points: Vec<[i128; 2]> = tin.vertices().iter().map(|v| v.map(i128::from)).collect();
-            for &t in tin.triangles() {
-                let [a, b, c] = corners(&tin, t);
-                for &d in &points {
-                    prop_assert!(incircle(a, b, c, d) <= 0, "vertex {d:?} inside the circumcircle of {t:?}");
-                }
-            }
+        fn tin_is_delaunay_in_world_space(
+            seed: u64,
+            levels in 2u32..5,
+            eps in 0.0..0.2f64,
+            c in cells(),
+            amplitude in prop_oneof![0.01..10.0f64, 1e3..1e9f64],
+        ) {
+            let field = terrain_on(levels, seed, 0.5, c, amplitude);
+            let tin = greedy_tin(&field, eps * amplitude, usize::MAX).unwrap();
+            assert_world_delaunay(&tin, c)?;
         }
 
         #[test]
