@@ -1,0 +1,179 @@
+//! Animated scenes (issue 5; thesis 2.4.3 and A.3): the master clock and the deformation
+//! hierarchy of a scene's objects, and the scene of one frame with every deformed mesh
+//! replaced, deformed on the GPU (`imsynth_vk::deform`, before rasterization or ray tracing)
+//! or by the CPU reference (`imsynth_kernel::deform`, in `f64`).
+//!
+//! Deformations act in object coordinates, before the object's `transforms`; normals follow
+//! Barr's rule `normalize(det(J) J^-T n)`, so shading stays exact.
+
+use std::borrow::Cow;
+
+use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
+use imsynth_kernel::mesh::{Mesh, MeshError};
+use imsynth_kernel::scene::Scene;
+use imsynth_vk::deform::{DeformStage, GpuDeformError};
+
+use crate::error::Error;
+
+/// The master clock and one hierarchy node per scene object (same order).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Animation {
+    /// The frames and their times.
+    pub clock: MasterClock,
+    /// The objects' deformations.
+    pub hierarchy: Hierarchy,
+}
+
+impl Animation {
+    /// No deformation, one frame at time 0.
+    #[must_use]
+    pub fn still(objects: usize) -> Self {
+        Self {
+            clock: MasterClock {
+                frames: 1,
+                start: 0.0,
+                end: 0.0,
+            },
+            hierarchy: Hierarchy {
+                nodes: vec![Default::default(); objects],
+            },
+        }
+    }
+
+    /// Whether object `i` is deformed: it or one of its ancestors has deformations.
+    #[must_use]
+    pub fn is_deformed(&self, i: usize) -> bool {
+        let nodes = &self.hierarchy.nodes;
+        let (mut at, mut hops) = (Some(i), 0);
+        while let Some(n) = at.and_then(|j| nodes.get(j)) {
+            if !n.stack.entries.is_empty() {
+                return true;
+            }
+            hops += 1;
+            if hops > nodes.len() {
+                return false;
+            }
+            at = n.parent;
+        }
+        false
+    }
+
+    /// Whether any object is deformed.
+    #[must_use]
+    pub fn is_animated(&self) -> bool {
+        (0..self.hierarchy.nodes.len()).any(|i| self.is_deformed(i))
+    }
+
+    /// The time of `frame`.
+    ///
+    /// # Errors
+    /// A frame past the clock's last ([`Error::Request`]).
+    pub fn time(&self, frame: u32) -> Result<f64, Error> {
+        self.clock.time(frame).ok_or_else(|| {
+            Error::Request(format!(
+                "frame {frame} is past the master clock's {} frame(s) (frames 0..{})",
+                self.clock.frames, self.clock.frames
+            ))
+        })
+    }
+
+    /// The resolved stack of every deformed object at `time` (`None` for the others).
+    ///
+    /// # Errors
+    /// The first object whose stack does not resolve, with its index.
+    pub fn stacks(&self, time: f64) -> Result<Vec<Option<ResolvedStack>>, (usize, DeformError)> {
+        (0..self.hierarchy.nodes.len())
+            .map(|i| {
+                if self.is_deformed(i) {
+                    self.hierarchy.at(i, time).map(Some).map_err(|e| (i, e))
+                } else {
+                    Ok(None)
+                }
+            })
+            .collect()
+    }
+}
+
+/// Where deformations run.
+pub enum Deformer<'a, 'c> {
+    /// The GPU kernel.
+    Gpu(&'a DeformStage<'c>),
+    /// The CPU reference.
+    Cpu,
+}
+
+/// `scene` at `frame` of `animation`: every deformed object's mesh replaced by its deformed
+/// mesh. A scene without deformations is returned as it is (borrowed, not copied).
+///
+/// # Errors
+/// A frame past the clock, a stack that does not resolve or a mesh that does not deform
+/// (65, naming the object and frame), or a Vulkan failure.
+pub fn frame_scene<'s>(
+    scene: &'s Scene,
+    animation: &Animation,
+    frame: u32,
+    deformer: &Deformer<'_, '_>,
+) -> Result<Cow<'s, Scene>, Error> {
+    let time = animation.time(frame)?;
+    let named = |i: usize, source: DeformError| Error::Deform {
+        object: scene
+            .objects
+            .get(i)
+            .map_or_else(|| format!("objects[{i}]"), |o| o.name.clone()),
+        frame,
+        source,
+    };
+    let stacks = animation.stacks(time).map_err(|(i, e)| named(i, e))?;
+    let jobs: Vec<(usize, &ResolvedStack)> = stacks
+        .iter()
+        .enumerate()
+        .filter_map(|(i, s)| s.as_ref().map(|s| (i, s)))
+        .filter(|(i, _)| *i < scene.objects.len())
+        .collect();
+    if jobs.is_empty() {
+        return Ok(Cow::Borrowed(scene));
+    }
+    let mut out = scene.clone();
+    match deformer {
+        Deformer::Cpu => {
+            for &(i, stack) in &jobs {
+                out.objects[i].mesh = stack
+                    .deform_mesh(&scene.objects[i].mesh)
+                    .map_err(|e| named(i, e))?;
+            }
+        }
+        Deformer::Gpu(stage) => {
+            let pairs: Vec<_> = jobs
+                .iter()
+                .map(|&(i, s)| (&scene.objects[i].mesh, s))
+                .collect();
+            let (meshes, _) = stage.deform_meshes(&pairs).map_err(|e| match e {
+                // The stacks and meshes are checked before anything runs; name the first object.
+                GpuDeformError::Deform(d) => named(jobs[0].0, d),
+                GpuDeformError::Vk(v) => Error::Vk(v),
+            })?;
+            for (&(i, _), mesh) in jobs.iter().zip(meshes) {
+                out.objects[i].mesh = mesh;
+            }
+        }
+    }
+    for &(i, _) in &jobs {
+        check_finite(&out.objects[i].mesh).map_err(|e| named(i, e))?;
+    }
+    Ok(Cow::Owned(out))
+}
+
+/// Checks that a deformed mesh's positions are finite (a control function can overflow).
+///
+/// # Errors
+/// The first vertex that is not finite.
+pub fn check_finite(mesh: &Mesh) -> Result<(), DeformError> {
+    match mesh.positions.iter().position(|p| !p.is_finite()) {
+        Some(index) => Err(MeshError::NonFinite {
+            attribute: "deformed position",
+            index,
+        }
+        .into()),
+        None => Ok(()),
+    }
+}
