@@ -62,16 +62,19 @@ pub fn exit_status(error: &Error) -> ExitStatus {
     }
 }
 
-/// Exit code of a Vulkan-layer error: no loader/device/feature 69 (including a failed call
+/// Exit code of a Vulkan-layer error: a bad `IMSYNTH_*` variable 2 (usage), no
+/// loader/driver/device/feature 69 (including a failed call
 /// whose result says so: no compatible driver, a missing layer, extension or feature), a
 /// request over a device limit or an invalid scene 65 (bad input), timeout or device lost 75,
 /// anything else 70.
 fn vk_exit_status(e: &VkError) -> ExitStatus {
     use ash::vk::Result as R;
     match e {
-        VkError::Loader(_) | VkError::NoDevice(_) | VkError::MissingFeature { .. } => {
-            ExitStatus::Unavailable
-        }
+        VkError::Config { .. } => ExitStatus::Usage,
+        VkError::Loader(_)
+        | VkError::NoDevice(_)
+        | VkError::NoDriver { .. }
+        | VkError::MissingFeature { .. } => ExitStatus::Unavailable,
         VkError::Call {
             result:
                 R::ERROR_INCOMPATIBLE_DRIVER
@@ -98,6 +101,21 @@ mod tests {
         let code = |e: VkError| exit_status(&Error::Vk(e)).code();
         assert_eq!(code(VkError::Loader("x".into())), 69);
         assert_eq!(code(VkError::NoDevice("x".into())), 69);
+        assert_eq!(
+            code(VkError::NoDriver {
+                call: "vkCreateInstance",
+                result: ash::vk::Result::ERROR_OUT_OF_HOST_MEMORY
+            }),
+            69
+        );
+        assert_eq!(
+            code(VkError::Config {
+                variable: "IMSYNTH_TIMEOUT_S",
+                value: "1e30".into(),
+                accepted: "a number".into()
+            }),
+            2
+        );
         assert_eq!(
             code(VkError::MissingFeature {
                 device: "d".into(),

@@ -30,6 +30,7 @@ pub struct Batch<'c> {
     fence: vk::Fence,
     labels: Vec<String>,
     name: String,
+    submitted: bool,
 }
 
 fn barrier(
@@ -99,6 +100,7 @@ impl<'c> Batch<'c> {
             fence: vk::Fence::null(),
             labels: Vec::new(),
             name: name.into(),
+            submitted: false,
         };
         let sizes = [vk::DescriptorPoolSize::default()
             .ty(vk::DescriptorType::STORAGE_BUFFER)
@@ -338,7 +340,7 @@ impl<'c> Batch<'c> {
     ///
     /// # Errors
     /// [`VkError::Timeout`] past the limit, [`VkError::DeviceLost`], or a failed call.
-    pub fn submit(self) -> Result<Vec<DispatchTime>> {
+    pub fn submit(mut self) -> Result<Vec<DispatchTime>> {
         let ctx = self.ctx;
         let device = ctx.device();
         barrier(
@@ -363,6 +365,7 @@ impl<'c> Batch<'c> {
                 )
                 .vk("vkQueueSubmit")?;
         }
+        self.submitted = true;
         let timeout = ctx.timeout();
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the fence was submitted above.
@@ -407,13 +410,15 @@ impl<'c> Batch<'c> {
 
 impl Drop for Batch<'_> {
     fn drop(&mut self) {
+        // After a timeout or an error the GPU may still run the work: then nothing it may use
+        // is freed (Context::settle abandons the context; the command buffer, fence and pools
+        // leak).
+        if !self.ctx.settle(self.fence, self.submitted) {
+            return;
+        }
         let device = self.ctx.device();
-        // SAFETY: after submit the fence was waited for; on a timeout or error we wait for the
-        // device to go idle before freeing what the GPU may still use.
+        // SAFETY: the work is finished or was never submitted; the objects belong to this device.
         unsafe {
-            if device.get_fence_status(self.fence) != Ok(true) {
-                let _ = device.device_wait_idle();
-            }
             device.free_command_buffers(self.ctx.command_pool(), &[self.cmd]);
             device.destroy_fence(self.fence, None);
             device.destroy_query_pool(self.query_pool, None);

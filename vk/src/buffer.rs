@@ -178,6 +178,10 @@ impl<'c> Buffer<'c> {
 
 impl Drop for Buffer<'_> {
     fn drop(&mut self) {
+        if self.ctx.is_abandoned() {
+            // The device may still use the buffer (Context::abandon): leak it.
+            return;
+        }
         // SAFETY: callers wait for the GPU work using this buffer before dropping it
         // (Batch::submit waits on its fence); the buffer belongs to this device.
         unsafe { self.ctx.device().destroy_buffer(self.buffer, None) };

@@ -8,6 +8,7 @@ use ash::vk;
 use gpu_allocator::vulkan::{Allocator, AllocatorCreateDesc};
 use std::ffi::{c_char, CStr};
 use std::mem::ManuallyDrop;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Mutex;
 use std::time::Duration;
 
@@ -62,32 +63,60 @@ impl Default for ContextOptions {
     }
 }
 
+/// How long [`Context::settle`] waits for a fence that did not signal in time (after a timeout
+/// or a failed call) before giving the work up: a process that hits `IMSYNTH_TIMEOUT_S` exits
+/// within the timeout plus this grace, even on a hung device.
+pub const ABANDON_GRACE: Duration = Duration::from_secs(1);
+
+/// Largest accepted `IMSYNTH_TIMEOUT_S`: one day.
+pub const MAX_TIMEOUT_S: f64 = 86_400.0;
+
+/// Parses an `IMSYNTH_TIMEOUT_S` value: a finite number of seconds in `(0, MAX_TIMEOUT_S]`.
+///
+/// # Errors
+/// [`VkError::Config`] naming the variable, the value and the accepted range.
+pub fn parse_timeout(value: &str) -> Result<Duration> {
+    value
+        .trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|s| s.is_finite() && *s > 0.0 && *s <= MAX_TIMEOUT_S)
+        .and_then(|s| Duration::try_from_secs_f64(s).ok())
+        .filter(|d| !d.is_zero())
+        .ok_or_else(|| VkError::Config {
+            variable: "IMSYNTH_TIMEOUT_S",
+            value: value.to_string(),
+            accepted: format!("a number of seconds in (0, {MAX_TIMEOUT_S}]"),
+        })
+}
+
+/// Parses an `IMSYNTH_VALIDATION` value ([`Validation::parse`]).
+///
+/// # Errors
+/// [`VkError::Config`] naming the variable, the value and the accepted values.
+pub fn parse_validation(value: &str) -> Result<Validation> {
+    Validation::parse(value).ok_or_else(|| VkError::Config {
+        variable: "IMSYNTH_VALIDATION",
+        value: value.to_string(),
+        accepted: "one of 0 (or off), 1 (on, standard), sync, gpu (gpu-assisted)".into(),
+    })
+}
+
 impl ContextOptions {
     /// Reads `IMSYNTH_VALIDATION`, `IMSYNTH_DEVICE` and `IMSYNTH_TIMEOUT_S`.
     ///
     /// # Errors
-    /// A value that does not parse is an error naming the variable.
+    /// [`VkError::Config`] for a value that is not accepted, naming the variable.
     pub fn from_env() -> Result<Self> {
         let mut options = Self::default();
         if let Ok(v) = std::env::var("IMSYNTH_VALIDATION") {
-            options.validation = Validation::parse(&v).ok_or_else(|| {
-                VkError::NoDevice(format!(
-                    "IMSYNTH_VALIDATION={v} is not one of 0, 1, sync, gpu"
-                ))
-            })?;
+            options.validation = parse_validation(&v)?;
         }
         options.device = std::env::var("IMSYNTH_DEVICE")
             .ok()
             .filter(|s| !s.is_empty());
         if let Ok(v) = std::env::var("IMSYNTH_TIMEOUT_S") {
-            let secs: f64 = v
-                .parse()
-                .ok()
-                .filter(|s: &f64| s.is_finite() && *s > 0.0)
-                .ok_or_else(|| {
-                    VkError::NoDevice(format!("IMSYNTH_TIMEOUT_S={v} is not a positive number"))
-                })?;
-            options.timeout = Duration::from_secs_f64(secs);
+            options.timeout = parse_timeout(&v)?;
         }
         Ok(options)
     }
@@ -151,6 +180,7 @@ pub struct Context {
     command_pool: vk::CommandPool,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     timeout: Duration,
+    abandoned: AtomicBool,
 }
 
 fn version_string(v: u32) -> String {
@@ -247,9 +277,12 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
         .api_version(vk::API_VERSION_1_2);
     let mut layers: Vec<*const c_char> = Vec::new();
     let mut extensions: Vec<*const c_char> = Vec::new();
+    // The loader fails its own enumerations (with ERROR_OUT_OF_HOST_MEMORY, for one) when a
+    // driver manifest is malformed: no usable driver, whatever the code.
+    let loader_failed = |call| move |result| VkError::NoDriver { call, result };
     // SAFETY: plain enumeration calls on a loaded entry.
     let available_ext = unsafe { entry.enumerate_instance_extension_properties(None) }
-        .vk("vkEnumerateInstanceExtensionProperties")?;
+        .map_err(loader_failed("vkEnumerateInstanceExtensionProperties"))?;
     let has_debug_utils = available_ext.iter().any(|e| {
         e.extension_name_as_c_str()
             .is_ok_and(|n| n == ash::ext::debug_utils::NAME)
@@ -260,7 +293,7 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
     if validation != Validation::Off {
         // SAFETY: as above.
         let available = unsafe { entry.enumerate_instance_layer_properties() }
-            .vk("vkEnumerateInstanceLayerProperties")?;
+            .map_err(loader_failed("vkEnumerateInstanceLayerProperties"))?;
         if !available
             .iter()
             .any(|l| l.layer_name_as_c_str().is_ok_and(|n| n == VALIDATION_LAYER))
@@ -292,7 +325,8 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
         info = info.push_next(&mut features);
     }
     // SAFETY: every pointer in `info` outlives the call.
-    unsafe { entry.create_instance(&info, None) }.vk("vkCreateInstance")
+    unsafe { entry.create_instance(&info, None) }
+        .map_err(|r| VkError::driver_call("vkCreateInstance", r))
 }
 
 /// Lists every physical device with the facts imsynth depends on.
@@ -304,7 +338,7 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     let instance = create_instance(&entry, Validation::Off)?;
     // SAFETY: the instance is valid; it is destroyed right after.
     let result = unsafe { instance.enumerate_physical_devices() }
-        .vk("vkEnumeratePhysicalDevices")
+        .map_err(|r| VkError::driver_call("vkEnumeratePhysicalDevices", r))
         .map(|pds| {
             pds.iter()
                 .enumerate()
@@ -321,7 +355,8 @@ fn pick_device(
     request: Option<&str>,
 ) -> Result<(vk::PhysicalDevice, DeviceInfo)> {
     // SAFETY: valid instance.
-    let pds = unsafe { instance.enumerate_physical_devices() }.vk("vkEnumeratePhysicalDevices")?;
+    let pds = unsafe { instance.enumerate_physical_devices() }
+        .map_err(|r| VkError::driver_call("vkEnumeratePhysicalDevices", r))?;
     let infos: Vec<_> = pds
         .iter()
         .enumerate()
@@ -450,7 +485,7 @@ impl Context {
             .push_next(&mut f2);
         // SAFETY: the create info and its chain outlive the call.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }
-            .vk("vkCreateDevice")?;
+            .map_err(|r| VkError::driver_call("vkCreateDevice", r))?;
         partial.device = Some(device.clone());
         // SAFETY: the family and index were requested above.
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
@@ -492,6 +527,7 @@ impl Context {
             command_pool,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             timeout: options.timeout,
+            abandoned: AtomicBool::new(false),
         })
     }
 
@@ -547,6 +583,47 @@ impl Context {
     #[must_use]
     pub fn timeout(&self) -> Duration {
         self.timeout
+    }
+
+    /// Settles a fence before the objects its work uses are destroyed: `true` when the work is
+    /// finished (the fence is signalled, or it was never `submitted`), so they may be destroyed.
+    /// Otherwise (after a timeout or a failed call) it waits once more, at most
+    /// [`ABANDON_GRACE`], and if the work still runs it abandons the context
+    /// ([`Context::abandon`]) and returns `false`: the caller leaks its objects. Never waits
+    /// longer than the grace, even on a hung device. Also `false` once the context is abandoned.
+    #[must_use]
+    pub fn settle(&self, fence: vk::Fence, submitted: bool) -> bool {
+        if self.is_abandoned() {
+            return false;
+        }
+        if !submitted || fence == vk::Fence::null() {
+            return true;
+        }
+        let nanos = u64::try_from(ABANDON_GRACE.as_nanos()).unwrap_or(u64::MAX);
+        // SAFETY: the fence belongs to this device and is alive (owned by the caller).
+        let done = unsafe {
+            self.device.get_fence_status(fence) == Ok(true)
+                || self.device.wait_for_fences(&[fence], true, nanos) == Ok(())
+        };
+        if !done {
+            self.abandon();
+        }
+        done
+    }
+
+    /// Records that GPU work was given up on (a fence wait timed out and the grace period
+    /// passed): the device may still be using memory, pipelines and command buffers, so from now
+    /// on they are leaked instead of destroyed ([`Context::is_abandoned`]), and dropping the
+    /// context destroys nothing and waits for nothing. The process is expected to exit soon.
+    pub fn abandon(&self) {
+        self.abandoned.store(true, Ordering::SeqCst);
+    }
+
+    /// Whether [`Context::abandon`] was called: owners of device objects leak them instead of
+    /// destroying them, since the GPU may still use them.
+    #[must_use]
+    pub fn is_abandoned(&self) -> bool {
+        self.abandoned.load(Ordering::SeqCst)
     }
 
     /// Validation findings so far (zero when validation is off).
@@ -665,6 +742,13 @@ impl Context {
 
 impl Drop for Context {
     fn drop(&mut self) {
+        if self.is_abandoned() {
+            // Work may still run on the device (a timed-out or hung submission): destroying
+            // anything, or waiting for the device, could block forever or free memory in use.
+            // Everything is leaked; the messenger keeps its counters (the box is leaked too).
+            Box::leak(std::mem::take(&mut self.counters));
+            return;
+        }
         // SAFETY: destruction in reverse order of creation after the device is idle; every
         // object created from the device is owned by a value that borrows this context, so
         // none outlives it.
@@ -717,5 +801,72 @@ impl Drop for Partial {
                 instance.destroy_instance(None);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn config_variable(r: Result<impl std::fmt::Debug>) -> &'static str {
+        match r {
+            Err(VkError::Config { variable, .. }) => variable,
+            other => panic!("expected a configuration error, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn timeouts_are_finite_positive_and_at_most_a_day() {
+        assert_eq!(parse_timeout("0.001").unwrap(), Duration::from_millis(1));
+        assert_eq!(parse_timeout(" 60 ").unwrap(), Duration::from_secs(60));
+        assert_eq!(parse_timeout("86400").unwrap(), Duration::from_secs(86_400));
+        // 1e30 made Duration::from_secs_f64 panic before; 1e-12 s rounds to a zero Duration.
+        for bad in [
+            "1e30", "86400.5", "0", "-1", "nan", "inf", "-inf", "1e-12", "", "ten", "1s",
+        ] {
+            assert_eq!(
+                config_variable(parse_timeout(bad)),
+                "IMSYNTH_TIMEOUT_S",
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn validation_values_parse_or_name_the_variable() {
+        assert_eq!(parse_validation("gpu").unwrap(), Validation::GpuAssisted);
+        assert_eq!(parse_validation("Sync").unwrap(), Validation::Sync);
+        assert_eq!(parse_validation("1").unwrap(), Validation::Standard);
+        assert_eq!(parse_validation("0").unwrap(), Validation::Off);
+        let e = parse_validation("bogus").unwrap_err();
+        assert!(
+            e.to_string().contains("IMSYNTH_VALIDATION") && e.to_string().contains("sync"),
+            "{e}"
+        );
+        assert_eq!(config_variable(parse_validation("2")), "IMSYNTH_VALIDATION");
+    }
+
+    #[test]
+    fn missing_drivers_are_no_driver_other_failures_stay_calls() {
+        for r in [
+            vk::Result::ERROR_INCOMPATIBLE_DRIVER,
+            vk::Result::ERROR_INITIALIZATION_FAILED,
+            vk::Result::ERROR_LAYER_NOT_PRESENT,
+            vk::Result::ERROR_EXTENSION_NOT_PRESENT,
+            vk::Result::ERROR_FEATURE_NOT_PRESENT,
+            vk::Result::ERROR_DEVICE_LOST,
+        ] {
+            assert!(
+                matches!(
+                    VkError::driver_call("vkCreateInstance", r),
+                    VkError::NoDriver { .. }
+                ),
+                "{r:?}"
+            );
+        }
+        assert!(matches!(
+            VkError::driver_call("vkCreateDevice", vk::Result::ERROR_OUT_OF_HOST_MEMORY),
+            VkError::Call { .. }
+        ));
     }
 }

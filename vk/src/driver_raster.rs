@@ -119,6 +119,10 @@ impl<'c> Target<'c> {
 
 impl Drop for Target<'_> {
     fn drop(&mut self) {
+        if self.ctx.is_abandoned() {
+            // The device may still use the image (Context::abandon): leak it.
+            return;
+        }
         let device = self.ctx.device();
         // SAFETY: the work using the image has completed (run waits on its fence).
         unsafe {
@@ -376,6 +380,7 @@ impl<'c> DriverRaster<'c> {
             query_pool: vk::QueryPool::null(),
             fence: vk::Fence::null(),
             cmd: vk::CommandBuffer::null(),
+            submitted: false,
         };
         let runs = runs.max(1);
         // SAFETY: every create info is valid and every handle is owned by `res`, destroyed after
@@ -519,6 +524,7 @@ impl<'c> DriverRaster<'c> {
                     res.fence,
                 )
                 .vk("vkQueueSubmit")?;
+            res.submitted = true;
             let nanos = u64::try_from(ctx.timeout().as_nanos()).unwrap_or(u64::MAX);
             match device.wait_for_fences(&[res.fence], true, nanos) {
                 Ok(()) => {}
@@ -577,16 +583,19 @@ struct Resources<'c> {
     query_pool: vk::QueryPool,
     fence: vk::Fence,
     cmd: vk::CommandBuffer,
+    /// Whether `cmd` was submitted with `fence`.
+    submitted: bool,
 }
 
 impl Drop for Resources<'_> {
     fn drop(&mut self) {
+        // After a timeout or an error the GPU may still run the work: then leak (Context::settle).
+        if !self.ctx.settle(self.fence, self.submitted) {
+            return;
+        }
         let device = self.ctx.device();
-        // SAFETY: if the fence did not signal (error path), wait for the device first.
+        // SAFETY: the work is finished or was never submitted; null handles are ignored.
         unsafe {
-            if self.fence != vk::Fence::null() && device.get_fence_status(self.fence) != Ok(true) {
-                let _ = device.device_wait_idle();
-            }
             if self.cmd != vk::CommandBuffer::null() {
                 device.free_command_buffers(self.ctx.command_pool(), &[self.cmd]);
             }
@@ -599,6 +608,10 @@ impl Drop for Resources<'_> {
 
 impl Drop for DriverRaster<'_> {
     fn drop(&mut self) {
+        if self.ctx.is_abandoned() {
+            // The device may still run the pipeline (Context::abandon): leak it.
+            return;
+        }
         let device = self.ctx.device();
         // SAFETY: work using these objects has completed (run waits on its fence).
         unsafe {

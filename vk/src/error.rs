@@ -31,9 +31,29 @@ pub enum VkError {
         /// The limit in seconds.
         seconds: f64,
     },
+    /// An `IMSYNTH_*` environment variable holds a value that is not accepted (a usage error:
+    /// the CLI exits 2).
+    #[error("{variable}={value:?} is not accepted: {accepted}")]
+    Config {
+        /// The variable's name.
+        variable: &'static str,
+        /// The value found.
+        value: String,
+        /// What is accepted.
+        accepted: String,
+    },
     /// No Vulkan device fits the request.
     #[error("no Vulkan device: {0}")]
     NoDevice(String),
+    /// The loader found no driver that works: no ICD, a malformed ICD file, or an ICD whose
+    /// hardware is absent (the same class as [`VkError::NoDevice`]: no usable device).
+    #[error("no usable Vulkan driver: {call} returned {result:?} (check the ICD files, VK_DRIVER_FILES or VK_ICD_FILENAMES, and that the driver's hardware is present)")]
+    NoDriver {
+        /// The Vulkan entry point.
+        call: &'static str,
+        /// Its result code.
+        result: vk::Result,
+    },
     /// The chosen device lacks a feature imsynth needs.
     #[error("device '{device}' lacks the required feature {feature}")]
     MissingFeature {
@@ -96,6 +116,23 @@ impl VkError {
             Self::DeviceLost { call }
         } else {
             Self::Call { call, result }
+        }
+    }
+
+    /// As [`VkError::call`] for the calls that find a driver and its device (instance creation,
+    /// device enumeration, device creation): the results that mean the driver or its hardware
+    /// is missing or unusable become [`VkError::NoDriver`].
+    #[must_use]
+    pub fn driver_call(call: &'static str, result: vk::Result) -> Self {
+        use vk::Result as R;
+        match result {
+            R::ERROR_INCOMPATIBLE_DRIVER
+            | R::ERROR_INITIALIZATION_FAILED
+            | R::ERROR_LAYER_NOT_PRESENT
+            | R::ERROR_EXTENSION_NOT_PRESENT
+            | R::ERROR_FEATURE_NOT_PRESENT
+            | R::ERROR_DEVICE_LOST => Self::NoDriver { call, result },
+            _ => Self::call(call, result),
         }
     }
 }

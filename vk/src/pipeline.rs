@@ -123,6 +123,10 @@ impl<'c> ComputePipeline<'c> {
 
 impl Drop for ComputePipeline<'_> {
     fn drop(&mut self) {
+        if self.ctx.is_abandoned() {
+            // The device may still run it (Context::abandon): leak it.
+            return;
+        }
         let device = self.ctx.device();
         // SAFETY: null handles are ignored by Vulkan; work using the pipeline has completed
         // (batches wait on their fence before returning).

@@ -17,3 +17,5 @@ pub const ZBUFFER_RASTER_TILES: &[u8] = spirv!("zbuffer_raster_tiles");
 pub const ZBUFFER_RESOLVE: &[u8] = spirv!("zbuffer_resolve");
 /// `shaders/test/layout.comp`: writes every field of the shared structs (layout drift test).
 pub const TEST_LAYOUT: &[u8] = spirv!("test_layout");
+/// `shaders/test/spin.comp`: a deliberately long dispatch (timeout tests).
+pub const TEST_SPIN: &[u8] = spirv!("test_spin");
