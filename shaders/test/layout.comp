@@ -64,7 +64,10 @@ void main() {
     RtMaterial rm = rt_materials[0];
     putf(rm.reflectivity); putf(rm.transparency); putf(rm.ior); put(rm.pad);
     TraceParams tp = trace_params[0];
-    putm(tp.inv_view_proj); put(tp.max_depth); put(tp.shadows); put(tp.node_count);
+    put4(tp.ray_origin); put4(tp.origin_dx); put4(tp.origin_dy);
+    put4(tp.ray_dir); put4(tp.dir_dx); put4(tp.dir_dy);
+    put4(tp.near_a); put4(tp.near_b); put4(tp.far_a); put4(tp.far_b);
+    put(tp.max_depth); put(tp.shadows); put(tp.node_count);
     put(tp.triangle_count);
     Ray ray = rays[0];
     put3(ray.origin); putf(ray.t_min); put3(ray.dir); putf(ray.t_max);

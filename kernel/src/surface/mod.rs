@@ -118,8 +118,8 @@ pub enum SurfaceError {
     /// A tessellation would have too many vertices.
     #[error("{count} vertices exceed the limit of {limit}")]
     TooManyVertices {
-        /// Vertices asked for.
-        count: u64,
+        /// Vertices asked for (`u128`: `(u32::MAX + 1)^2` does not fit `u64`).
+        count: u128,
         /// The limit.
         limit: u64,
     },
@@ -272,8 +272,9 @@ fn grid_vertex_count(divisions_s: u32, divisions_t: u32) -> Result<usize, Surfac
             });
         }
     }
-    let count = (u64::from(divisions_s) + 1) * (u64::from(divisions_t) + 1);
-    if count > MAX_TESSELLATION_VERTICES {
+    // In u128: (u32::MAX + 1)^2 = 2^64 wraps to 0 in u64 (issue 11 item 4).
+    let count = (u128::from(divisions_s) + 1) * (u128::from(divisions_t) + 1);
+    if count > u128::from(MAX_TESSELLATION_VERTICES) {
         return Err(SurfaceError::TooManyVertices {
             count,
             limit: MAX_TESSELLATION_VERTICES,
@@ -492,5 +493,39 @@ pub(crate) mod test_support {
             "{bad} of {} triangles wound against their normals",
             mesh.triangles.len()
         );
+    }
+}
+
+#[cfg(test)]
+mod size_limits {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn the_largest_divisions_are_refused_not_wrapped() {
+        // (2^32)^2 = 2^64 wrapped to 0 in u64 and passed the limit.
+        match grid_vertex_count(u32::MAX, u32::MAX) {
+            Err(SurfaceError::TooManyVertices { count, .. }) => assert_eq!(count, 1u128 << 64),
+            other => panic!("expected TooManyVertices, got {other:?}"),
+        }
+    }
+
+    proptest! {
+        /// Every pair of divisions up to `u32::MAX` gives the exact count or the limit error.
+        #[test]
+        fn grid_vertex_count_is_exact_or_refused(
+            s in prop_oneof![1u32..9000, 1u32..],
+            t in prop_oneof![1u32..9000, 1u32..],
+        ) {
+            let exact = (u128::from(s) + 1) * (u128::from(t) + 1);
+            match grid_vertex_count(s, t) {
+                Ok(n) => prop_assert_eq!(n as u128, exact),
+                Err(SurfaceError::TooManyVertices { count, limit }) => {
+                    prop_assert_eq!(count, exact);
+                    prop_assert!(count > u128::from(limit));
+                }
+                Err(e) => prop_assert!(false, "unexpected {e}"),
+            }
+        }
     }
 }

@@ -26,7 +26,11 @@ pub struct Run {
 /// Runs the `imsynth` binary with `args` and extra environment `env` (IMSYNTH_DEVICE unset).
 pub fn imsynth(args: &[&str], env: &[(&str, &str)]) -> Run {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_imsynth"));
-    cmd.args(args).env_remove("IMSYNTH_DEVICE");
+    // Ten minutes per fence, not the users' 60 s: a cold lavapipe shader compile on a loaded
+    // test machine can pass a minute. Tests of the timeout itself set their own value.
+    cmd.args(args)
+        .env_remove("IMSYNTH_DEVICE")
+        .env("IMSYNTH_TIMEOUT_S", "600");
     for (k, v) in env {
         cmd.env(k, v);
     }
