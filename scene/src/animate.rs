@@ -114,16 +114,8 @@ pub fn frame_scene<'s>(
     frame: u32,
     deformer: &Deformer<'_, '_>,
 ) -> Result<Cow<'s, Scene>, Error> {
-    let time = animation.time(frame)?;
-    let named = |i: usize, source: DeformError| Error::Deform {
-        object: scene
-            .objects
-            .get(i)
-            .map_or_else(|| format!("objects[{i}]"), |o| o.name.clone()),
-        frame,
-        source,
-    };
-    let stacks = animation.stacks(time).map_err(|(i, e)| named(i, e))?;
+    let named = |i: usize, source: DeformError| deform_error(scene, i, frame, source);
+    let stacks = frame_stacks(scene, animation, frame)?;
     let jobs: Vec<(usize, &ResolvedStack)> = stacks
         .iter()
         .enumerate()
@@ -163,6 +155,48 @@ pub fn frame_scene<'s>(
     Ok(Cow::Owned(out))
 }
 
+/// The resolved stack of every deformed object of `scene` at `frame` (`None` for the others).
+///
+/// # Errors
+/// A frame past the clock, or a stack that does not resolve (65, naming the object and frame).
+pub fn frame_stacks(
+    scene: &Scene,
+    animation: &Animation,
+    frame: u32,
+) -> Result<Vec<Option<ResolvedStack>>, Error> {
+    let time = animation.time(frame)?;
+    animation
+        .stacks(time)
+        .map_err(|(i, e)| deform_error(scene, i, frame, e))
+}
+
+/// The error of object `i` of `scene` failing to deform at `frame` (65).
+#[must_use]
+pub fn deform_error(scene: &Scene, i: usize, frame: u32, source: DeformError) -> Error {
+    Error::Deform {
+        object: scene
+            .objects
+            .get(i)
+            .map_or_else(|| format!("objects[{i}]"), |o| o.name.clone()),
+        frame,
+        source,
+    }
+}
+
+/// The error of a deformed position of object `i` that is not finite at vertex `index`, as
+/// [`check_finite`] reports it.
+#[must_use]
+pub fn non_finite_error(scene: &Scene, i: usize, frame: u32, index: usize) -> Error {
+    let source = MeshError::NonFinite {
+        attribute: DEFORMED_POSITION,
+        index,
+    };
+    deform_error(scene, i, frame, source.into())
+}
+
+/// The attribute named when a deformed position is not finite.
+const DEFORMED_POSITION: &str = "deformed position";
+
 /// Checks that a deformed mesh's positions are finite (a control function can overflow).
 ///
 /// # Errors
@@ -170,7 +204,7 @@ pub fn frame_scene<'s>(
 pub fn check_finite(mesh: &Mesh) -> Result<(), DeformError> {
     match mesh.positions.iter().position(|p| !p.is_finite()) {
         Some(index) => Err(MeshError::NonFinite {
-            attribute: "deformed position",
+            attribute: DEFORMED_POSITION,
             index,
         }
         .into()),

@@ -379,9 +379,9 @@ pub fn run(
                 ),
             ));
         }
-        let frame =
-            renderers.frame_scene(&loaded.scene, &loaded.animation, scene.frame, backend)?;
-        let current = renderers.render(&frame, scene.renderer, backend, &scene.trace)?;
+        let current = renderers
+            .sequence(&loaded.scene, &loaded.animation)
+            .render(scene.frame, scene.renderer, backend, &scene.trace)?;
         let (device, driver) = renderers.device(scene.renderer, backend);
         let meta = ExrMetadata {
             device,

@@ -1,22 +1,31 @@
 //! Render orchestration (DESIGN §1): which renderer (the compute z-buffer or the Whitted ray
 //! tracer) on which backend (the Vulkan kernels or their CPU references), with GPU pipelines
-//! built once and reused, and the scene of an animation frame deformed on the same backend.
+//! built once and reused, and the scene of an animation frame deformed on the same backend;
+//! a frame sequence ([`Sequence`]) on the GPU z-buffer records each frame's deformation into
+//! the frame's render batch.
 
 use std::borrow::Cow;
 use std::cell::OnceCell;
 
+use imsynth_kernel::deform::gpu::GpuStack;
+use imsynth_kernel::deform::stack::check_mesh;
+use imsynth_kernel::deform::ResolvedStack;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::gpu_scene::prepare::prepare;
+use imsynth_kernel::place::place_object;
 use imsynth_kernel::raytrace::TraceOptions;
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::zbuffer::{cpu_before, Stage};
-use imsynth_vk::deform::DeformStage;
+use imsynth_vk::deform::{DeformInputs, DeformStage};
+use imsynth_vk::place::{DeformedObjects, PlaceStage};
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
 use imsynth_vk::{Context, SceneBuffers, VkError};
 use serde::{Deserialize, Serialize};
 
-use crate::animate::{frame_scene, Animation, Deformer};
+use crate::animate::{
+    deform_error, frame_scene, frame_stacks, non_finite_error, Animation, Deformer,
+};
 use crate::error::Error;
 
 /// Device name recorded for the CPU z-buffer.
@@ -73,6 +82,7 @@ pub struct Renderers<'c> {
     zbuffer: OnceCell<ZBuffer<'c>>,
     raytracer: OnceCell<RayTracer<'c>>,
     deform: OnceCell<DeformStage<'c>>,
+    place: OnceCell<PlaceStage<'c>>,
     gpu_from: Stage,
 }
 
@@ -97,6 +107,7 @@ impl<'c> Renderers<'c> {
             zbuffer: OnceCell::new(),
             raytracer: OnceCell::new(),
             deform: OnceCell::new(),
+            place: OnceCell::new(),
             gpu_from: Stage::Vertex,
         }
     }
@@ -109,8 +120,26 @@ impl<'c> Renderers<'c> {
         self
     }
 
+    /// The frames of `scene` animated by `animation`, to render one after another.
+    #[must_use]
+    pub fn sequence<'r, 's>(
+        &'r self,
+        scene: &'s Scene,
+        animation: &'s Animation,
+    ) -> Sequence<'r, 'c, 's> {
+        Sequence {
+            renderers: self,
+            scene,
+            animation,
+            uploaded: None,
+        }
+    }
+
     /// `scene` at `frame` of `animation`, its objects deformed on `backend`: the GPU
-    /// deformation kernel, or the CPU reference (see [`crate::animate::frame_scene`]).
+    /// deformation kernel (its vertices read back), or the CPU reference (see
+    /// [`crate::animate::frame_scene`]). [`Sequence::render`] uses it for every renderer but
+    /// the GPU z-buffer; the GPU ray tracer reads the deformed positions back this way to
+    /// rebuild its BVH on the CPU.
     ///
     /// # Errors
     /// A frame past the clock (2), a deformation that fails (65), a Vulkan failure.
@@ -192,4 +221,128 @@ impl<'c> Renderers<'c> {
             }
         })
     }
+}
+
+/// The frames of one animated scene, rendered one after another ([`Renderers::sequence`]).
+///
+/// On the GPU z-buffer from its vertex stage (no `--gpu-from`), the undeformed scene is
+/// prepared and uploaded once with its deformed objects' object-space vertices
+/// ([`DeformedObjects`]), and each frame's deformation and placement in the world are recorded
+/// into the frame's render batch ahead of the vertex stage: no vertex read-back and no second
+/// upload per frame (only the frame's stack records, a few hundred bytes). Every other
+/// renderer and backend, and the z-buffer with `--gpu-from`, deforms the frame's scene first
+/// ([`Renderers::frame_scene`]: on the GPU with a read-back) and renders that.
+pub struct Sequence<'r, 'c, 's> {
+    renderers: &'r Renderers<'c>,
+    scene: &'s Scene,
+    animation: &'s Animation,
+    uploaded: Option<InBatch<'c>>,
+}
+
+/// The GPU z-buffer's uploaded scene and deformed objects for a [`Sequence`].
+struct InBatch<'c> {
+    buffers: SceneBuffers<'c>,
+    deformed: DeformedObjects<'c>,
+    /// The scene index of each of `deformed`'s objects, in order.
+    objects: Vec<usize>,
+}
+
+impl Sequence<'_, '_, '_> {
+    /// Renders `frame` with `renderer` on `backend` (`options` for the ray tracer).
+    ///
+    /// # Errors
+    /// A frame past the clock (2), a deformation that fails or a deformed position that is not
+    /// finite (65, naming the object and frame), an invalid scene (65), a Vulkan failure.
+    pub fn render(
+        &mut self,
+        frame: u32,
+        renderer: Renderer,
+        backend: Backend,
+        options: &TraceOptions,
+    ) -> Result<Framebuffer, Error> {
+        let r = self.renderers;
+        let in_batch = renderer == Renderer::Zbuffer
+            && backend == Backend::Gpu
+            && r.gpu_from == Stage::Vertex
+            && self.animation.is_animated();
+        let (Some(ctx), true) = (r.ctx, in_batch) else {
+            let scene = r.frame_scene(self.scene, self.animation, frame, backend)?;
+            return r.render(&scene, renderer, backend, options);
+        };
+        let scene = self.scene;
+        let zbuffer = get_or_build(&r.zbuffer, || ZBuffer::new(ctx))?;
+        let deform = get_or_build(&r.deform, || DeformStage::new(ctx))?;
+        let place = get_or_build(&r.place, || PlaceStage::new(ctx))?;
+        let stacks = frame_stacks(scene, self.animation, frame)?;
+        if self.uploaded.is_none() {
+            self.uploaded = Some(upload_in_batch(ctx, scene, &stacks, frame)?);
+        }
+        let Some(InBatch {
+            buffers,
+            deformed,
+            objects,
+        }) = self.uploaded.as_mut()
+        else {
+            return Err(Error::Internal(
+                "the sequence's scene is not uploaded".into(),
+            ));
+        };
+        let mut gpu = GpuStack::default();
+        let mut records = Vec::with_capacity(objects.len());
+        for &i in objects.iter() {
+            let stack = stacks.get(i).and_then(Option::as_ref).ok_or_else(|| {
+                Error::Internal(format!("object {i} has no stack at frame {frame}"))
+            })?;
+            records.push(
+                gpu.push(stack)
+                    .map_err(|e| deform_error(scene, i, frame, e))?,
+            );
+        }
+        let inputs = DeformInputs::new(ctx, &gpu)?;
+        let deformed = &*deformed;
+        let rendered = zbuffer.render_after(buffers, &|batch, buffers| {
+            deformed.record(batch, (deform, place), &inputs, &records, buffers)
+        })?;
+        for (&i, bad) in objects.iter().zip(deformed.non_finite()?) {
+            if let Some(index) = bad {
+                return Err(non_finite_error(scene, i, frame, index as usize));
+            }
+        }
+        Ok(rendered.framebuffer)
+    }
+}
+
+/// Prepares and uploads the undeformed `scene` and the object-space vertices of its objects
+/// that have a stack in `stacks` (those of `frame`).
+///
+/// # Errors
+/// A deformed mesh the kernel cannot take (65, naming the object and frame), an invalid scene
+/// (65), a size over the device limits or a failed allocation.
+fn upload_in_batch<'c>(
+    ctx: &'c Context,
+    scene: &Scene,
+    stacks: &[Option<ResolvedStack>],
+    frame: u32,
+) -> Result<InBatch<'c>, Error> {
+    let objects: Vec<usize> = stacks
+        .iter()
+        .enumerate()
+        .filter(|(i, s)| s.is_some() && *i < scene.objects.len())
+        .map(|(i, _)| i)
+        .collect();
+    let mut placed = Vec::with_capacity(objects.len());
+    for &i in &objects {
+        let mesh = &scene.objects[i].mesh;
+        check_mesh(mesh).map_err(|e| deform_error(scene, i, frame, e))?;
+        let placement = place_object(scene, i).ok_or_else(|| {
+            Error::Internal(format!("object {i} lies past 2^32 vertices or triangles"))
+        })?;
+        placed.push((placement, mesh));
+    }
+    let prepared = prepare(scene)?;
+    Ok(InBatch {
+        buffers: SceneBuffers::upload(ctx, &prepared)?,
+        deformed: DeformedObjects::upload(ctx, &placed)?,
+        objects,
+    })
 }

@@ -75,6 +75,20 @@ const COMPUTE_RW_INDIRECT: (vk::PipelineStageFlags, vk::AccessFlags) = (
     ),
 );
 
+/// The workgroups for `invocations` invocations of `workgroup` each: one row when it holds at
+/// most `row_limit` workgroups, else a 2D grid of rows of `row_limit` (a kernel finds its index
+/// as `x + y * grid[0] * workgroup`).
+#[must_use]
+pub fn row_grid(invocations: u32, workgroup: u32, row_limit: u32) -> [u32; 3] {
+    let groups = invocations.div_ceil(workgroup.max(1));
+    let max_x = row_limit.max(1);
+    if groups <= max_x {
+        [groups, 1, 1]
+    } else {
+        [max_x, groups.div_ceil(max_x), 1]
+    }
+}
+
 /// The workgroup counts of a dispatch.
 #[derive(Clone, Copy)]
 enum Groups {
@@ -164,6 +178,73 @@ impl<'c> Batch<'c> {
             ),
             COMPUTE_RW,
         );
+    }
+
+    /// Copies `regions` of `src` into `dst`, after every earlier command of the batch has
+    /// finished with them, then makes the copies visible to later dispatches.
+    ///
+    /// # Errors
+    /// A region past the end of either buffer.
+    pub fn copy(
+        &mut self,
+        src: &Buffer<'_>,
+        dst: &Buffer<'_>,
+        regions: &[vk::BufferCopy],
+    ) -> Result<()> {
+        if let Some(r) = regions.iter().find(|r| {
+            r.src_offset
+                .checked_add(r.size)
+                .is_none_or(|end| end > src.size())
+                || r.dst_offset
+                    .checked_add(r.size)
+                    .is_none_or(|end| end > dst.size())
+        }) {
+            return Err(VkError::BufferUse {
+                name: dst.name().into(),
+                reason: format!(
+                    "copy of {} bytes from '{}' at {} to {} exceeds a buffer ({} and {} bytes)",
+                    r.size,
+                    src.name(),
+                    r.src_offset,
+                    r.dst_offset,
+                    src.size(),
+                    dst.size()
+                ),
+            });
+        }
+        let regions: Vec<vk::BufferCopy> = regions.iter().copied().filter(|r| r.size > 0).collect();
+        if regions.is_empty() {
+            return Ok(());
+        }
+        barrier(
+            self.ctx,
+            self.cmd,
+            COMPUTE_RW,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::from_raw(
+                    vk::AccessFlags::TRANSFER_READ.as_raw()
+                        | vk::AccessFlags::TRANSFER_WRITE.as_raw(),
+                ),
+            ),
+        );
+        // SAFETY: cmd is recording; both buffers have TRANSFER usage and the regions lie inside
+        // them (checked above).
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_copy_buffer(self.cmd, src.handle(), dst.handle(), &regions)
+        };
+        barrier(
+            self.ctx,
+            self.cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            COMPUTE_RW,
+        );
+        Ok(())
     }
 
     /// Records one dispatch of `pipeline` over `groups` workgroups with `buffers` bound to

@@ -14,6 +14,7 @@ use imsynth_kernel::deform::stack::check_mesh;
 use imsynth_kernel::deform::{DeformError, ResolvedStack, Stack};
 use imsynth_kernel::mesh::Mesh;
 
+use crate::batch::row_grid;
 use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, VkError};
 
 /// Push constants of `apply.comp` (32 bytes).
@@ -213,13 +214,7 @@ impl<'c> DeformStage<'c> {
                 "vertices {vertices:?} exceed the position or normal buffer"
             )));
         }
-        let groups = vertex_count.div_ceil(WORKGROUP);
-        let max_x = self.row_limit;
-        let grid = if groups <= max_x {
-            [groups, 1, 1]
-        } else {
-            [max_x, groups.div_ceil(max_x), 1]
-        };
+        let grid = row_grid(vertex_count, WORKGROUP, self.row_limit);
         let push = DeformPush {
             first_vertex: vertices.start,
             vertex_count,

@@ -104,6 +104,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         version: env!("CARGO_PKG_VERSION").into(),
     };
     let count = range.len();
+    let mut sequence = renderers.sequence(&loaded.scene, &loaded.animation);
     let mut lines = Vec::new();
     for (n, frame) in range.enumerate() {
         let what = if frames.is_some() {
@@ -111,16 +112,14 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         } else {
             String::new()
         };
-        progress.stage(format!("deforming{what}"));
-        let started = Instant::now();
-        let scene = renderers.frame_scene(&loaded.scene, &loaded.animation, frame, backend)?;
         progress.stage(format!(
-            "rendering{what} {}x{} with the {} on {device}",
-            scene.width,
-            scene.height,
+            "deforming and rendering{what} {}x{} with the {} on {device}",
+            loaded.scene.width,
+            loaded.scene.height,
             renderer.name()
         ));
-        let framebuffer = renderers.render(&scene, renderer, backend, &args.trace.options())?;
+        let started = Instant::now();
+        let framebuffer = sequence.render(frame, renderer, backend, &args.trace.options())?;
         let elapsed = started.elapsed();
         if let Some(ctx) = &ctx {
             check_validation(ctx, &progress)?;

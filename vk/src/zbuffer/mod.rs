@@ -47,6 +47,10 @@ pub struct Rendered {
     pub clip: Option<Vec<[f32; 4]>>,
 }
 
+/// Commands recorded into a render's batch ahead of its vertex stage, on the scene's buffers
+/// ([`ZBuffer::render_after`]).
+pub type Before<'a> = dyn Fn(&mut Batch<'_>, &SceneBuffers<'_>) -> Result<()> + 'a;
+
 /// The compute z-buffer renderer: all its pipelines, built once and reused across renders.
 pub struct ZBuffer<'c> {
     ctx: &'c Context,
@@ -123,7 +127,23 @@ impl<'c> ZBuffer<'c> {
     /// # Errors
     /// A device limit, a timeout or a failed Vulkan call.
     pub fn render_uploaded(&self, scene: &mut SceneBuffers<'_>) -> Result<Rendered> {
-        self.render_from(scene, Stage::Vertex, &Handoff::default())
+        self.render_stages(scene, Stage::Vertex, &Handoff::default(), None)
+    }
+
+    /// As [`ZBuffer::render_uploaded`], with `before` recording commands on the scene's
+    /// buffers into the render's own batch ahead of the vertex stage: the deformation and
+    /// placement of deformed objects (`crate::place::DeformedObjects::record`), so that a frame
+    /// of an animation needs no read-back and no second upload. When the pass is repeated for
+    /// a larger sub-triangle buffer, `before` is recorded again.
+    ///
+    /// # Errors
+    /// What `before` returns, a device limit, a timeout or a failed Vulkan call.
+    pub fn render_after(
+        &self,
+        scene: &mut SceneBuffers<'_>,
+        before: &Before<'_>,
+    ) -> Result<Rendered> {
+        self.render_stages(scene, Stage::Vertex, &Handoff::default(), Some(before))
     }
 
     /// Renders an uploaded scene from stage `start` on, reading what the earlier stages would
@@ -137,6 +157,16 @@ impl<'c> ZBuffer<'c> {
         scene: &mut SceneBuffers<'_>,
         start: Stage,
         handoff: &Handoff,
+    ) -> Result<Rendered> {
+        self.render_stages(scene, start, handoff, None)
+    }
+
+    fn render_stages(
+        &self,
+        scene: &mut SceneBuffers<'_>,
+        start: Stage,
+        handoff: &Handoff,
+        before: Option<&Before<'_>>,
     ) -> Result<Rendered> {
         let missing = |what: &str| VkError::BufferUse {
             name: "zbuffer".into(),
@@ -167,7 +197,7 @@ impl<'c> ZBuffer<'c> {
             return Err(missing("visibility buffer"));
         }
         loop {
-            let rendered = self.render_pass(scene, start, handoff)?;
+            let rendered = self.render_pass(scene, start, handoff, before)?;
             let mut params = *scene.params();
             if rendered.sub_triangles <= params.sub_capacity {
                 return Ok(rendered);
@@ -203,6 +233,7 @@ impl<'c> ZBuffer<'c> {
         scene: &SceneBuffers<'_>,
         start: Stage,
         handoff: &Handoff,
+        before: Option<&Before<'_>>,
     ) -> Result<Rendered> {
         let ctx = self.ctx;
         let params = scene.params();
@@ -281,6 +312,9 @@ impl<'c> ZBuffer<'c> {
         }
         if start <= Stage::Raster {
             batch.fill(&vis, u32::MAX);
+        }
+        if let Some(before) = before.filter(|_| start <= Stage::Vertex) {
+            before(&mut batch, scene)?;
         }
         if start <= Stage::Vertex {
             self.vertex.record(
