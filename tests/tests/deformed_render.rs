@@ -1,7 +1,7 @@
 //! Deformed objects rendered (issue 5): the GPU deformation kernel runs before the compute
 //! z-buffer, and the picture is checked against the same shape tessellated directly (a twisted
 //! box with closed-form positions and normals) and against the CPU path (f64 reference
-//! deformation, CPU z-buffer).
+//! deformation, CPU z-buffer), deformed with a read-back and inside the render's own batch.
 
 use glam::{DVec3, Vec3};
 use imsynth_kernel::deform::barr::{Bend, Taper, Twist};
@@ -11,8 +11,13 @@ use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
-use imsynth_vk::deform::DeformStage;
+use imsynth_kernel::deform::gpu::GpuStack;
+use imsynth_kernel::gpu_scene::prepare::prepare;
+use imsynth_kernel::place::place_object;
+use imsynth_vk::deform::{DeformInputs, DeformStage};
+use imsynth_vk::place::{DeformedObjects, PlaceStage};
 use imsynth_vk::zbuffer::ZBuffer;
+use imsynth_vk::SceneBuffers;
 
 const WIDTH: u32 = 160;
 const HEIGHT: u32 = 120;
@@ -156,13 +161,9 @@ fn twisted_box_renders_like_the_directly_tessellated_twist() {
     assert_no_validation_messages(&ctx);
 }
 
-#[test]
-fn gpu_deformed_render_matches_the_cpu_reference_path() {
-    let ctx = gpu_context();
-    let stage = DeformStage::new(&ctx).expect("deformation pipelines");
-    let zbuffer = ZBuffer::new(&ctx).expect("z-buffer pipelines");
+/// A bent, tapered ball and a twisted bar, and their stacks.
+fn ball_and_bar() -> (Vec<Mesh>, Vec<ResolvedStack>) {
     let ball = sphere(DVec3::new(0.0, 0.0, 0.0), 0.7, 33, 48).expect("valid sphere");
-    let bar = tall_box();
     let bend = ResolvedStack::composition(vec![
         Deformation::Taper(Taper {
             axis: Axis::Z,
@@ -172,24 +173,93 @@ fn gpu_deformed_render_matches_the_cpu_reference_path() {
         Deformation::Bend(Bend::new(-0.8, 0.8, 0.0, 0.6)),
     ])
     .expect("valid stack");
-    let jobs = [(&ball, &bend), (&bar, &twisted_box_stack())];
-    let (gpu_meshes, _) = stage.deform_meshes(&jobs).expect("GPU deformation");
-    let cpu_meshes: Vec<Mesh> = jobs
+    (vec![ball, tall_box()], vec![bend, twisted_box_stack()])
+}
+
+/// The scene of `meshes` with the second moved aside.
+fn ball_and_bar_scene(meshes: Vec<Mesh>) -> Scene {
+    let mut s = scene_of(meshes);
+    s.objects[1].transform = glam::DMat4::from_translation(DVec3::new(1.2, 0.0, -0.6));
+    s
+}
+
+/// The CPU path: the f64 reference deformation, then the CPU z-buffer.
+fn cpu_reference(meshes: &[Mesh], stacks: &[ResolvedStack]) -> Framebuffer {
+    let cpu_meshes: Vec<Mesh> = meshes
         .iter()
+        .zip(stacks)
         .map(|(m, s)| s.deform_mesh(m).expect("CPU deformation"))
         .collect();
-    let mut gpu_scene = scene_of(gpu_meshes);
-    let mut cpu_scene = scene_of(cpu_meshes);
-    for s in [&mut gpu_scene, &mut cpu_scene] {
-        s.objects[1].transform = glam::DMat4::from_translation(DVec3::new(1.2, 0.0, -0.6));
-    }
-    let gpu = zbuffer.render(&gpu_scene).expect("GPU render").framebuffer;
-    let cpu = imsynth_kernel::zbuffer::render(&cpu_scene).expect("CPU render");
+    imsynth_kernel::zbuffer::render(&ball_and_bar_scene(cpu_meshes)).expect("CPU render")
+}
+
+fn assert_both_visible(f: &Framebuffer) {
     assert!(
-        gpu.id.iter().filter(|&&i| i == 1).count() > 1000
-            && gpu.id.iter().filter(|&&i| i == 2).count() > 1000,
+        f.id.iter().filter(|&&i| i == 1).count() > 1000
+            && f.id.iter().filter(|&&i| i == 2).count() > 1000,
         "both objects are visible"
     );
-    assert_close(&gpu, &cpu, 2e-3);
+}
+
+#[test]
+fn gpu_deformed_render_matches_the_cpu_reference_path() {
+    let ctx = gpu_context();
+    let stage = DeformStage::new(&ctx).expect("deformation pipelines");
+    let zbuffer = ZBuffer::new(&ctx).expect("z-buffer pipelines");
+    let (meshes, stacks) = ball_and_bar();
+    let jobs: Vec<_> = meshes.iter().zip(&stacks).collect();
+    let (gpu_meshes, _) = stage.deform_meshes(&jobs).expect("GPU deformation");
+    let gpu = zbuffer
+        .render(&ball_and_bar_scene(gpu_meshes))
+        .expect("GPU render")
+        .framebuffer;
+    assert_both_visible(&gpu);
+    assert_close(&gpu, &cpu_reference(&meshes, &stacks), 2e-3);
+    assert_no_validation_messages(&ctx);
+}
+
+/// The deformation recorded in the render's own batch (`ZBuffer::render_after` with
+/// `DeformedObjects::record`) on one upload of the undeformed scene: the same picture as the
+/// CPU path, to the same tolerance as the read-back path above, and the same bits on a second
+/// frame (the vertices start again from the undeformed copy).
+#[test]
+fn in_batch_deformed_render_matches_the_cpu_reference_path() {
+    let ctx = gpu_context();
+    let (deform, place) = (
+        DeformStage::new(&ctx).expect("deformation pipelines"),
+        PlaceStage::new(&ctx).expect("placement pipelines"),
+    );
+    let zbuffer = ZBuffer::new(&ctx).expect("z-buffer pipelines");
+    let (meshes, stacks) = ball_and_bar();
+    let scene = ball_and_bar_scene(meshes.clone());
+    let mut buffers =
+        SceneBuffers::upload(&ctx, &prepare(&scene).expect("prepare")).expect("upload");
+    let objects: Vec<_> = (0..2)
+        .map(|i| (place_object(&scene, i).expect("placement"), &meshes[i]))
+        .collect();
+    let deformed = DeformedObjects::upload(&ctx, &objects).expect("deformed objects");
+    let mut gpu_stack = GpuStack::default();
+    let records: Vec<_> = stacks
+        .iter()
+        .map(|s| gpu_stack.push(s).expect("encodable"))
+        .collect();
+    let inputs = DeformInputs::new(&ctx, &gpu_stack).expect("records");
+    let mut render = || {
+        zbuffer
+            .render_after(&mut buffers, &|batch, b| {
+                deformed.record(batch, (&deform, &place), &inputs, &records, b)
+            })
+            .expect("in-batch render")
+            .framebuffer
+    };
+    let gpu = render();
+    let again = render();
+    assert!(
+        again.color == gpu.color && again.depth == gpu.depth && again.prim == gpu.prim,
+        "the second frame is the first"
+    );
+    assert_eq!(deformed.non_finite().expect("flags"), vec![None, None]);
+    assert_both_visible(&gpu);
+    assert_close(&gpu, &cpu_reference(&meshes, &stacks), 2e-3);
     assert_no_validation_messages(&ctx);
 }

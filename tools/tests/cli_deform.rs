@@ -691,3 +691,39 @@ fn undisplaced_lattices_leave_the_mesh_unchanged() {
         }
     }
 }
+
+/// A deformation that overflows `f32` fails the render with 65, naming the object and the
+/// frame, whether it runs inside the GPU z-buffer's batch (flagged by the placement kernel),
+/// with a read-back (`--gpu-from clip`) or on the CPU; no file is written.
+#[test]
+fn a_non_finite_deformed_position_fails_the_render() {
+    let dir = scratch("non-finite");
+    // x (1 + 1e36 z^2) overflows f32 on the corners at |z| = 50 (and stays finite at z = 0).
+    let scene = write(
+        &dir,
+        "overflow.toml",
+        "[camera]\nlook_at = { eye = [0, 0, 300], target = [0, 0, 0] }\nfar = 1000\n\
+         [[objects]]\nname = \"floor\"\nkind = \"cube\"\n\
+         [[objects]]\nname = \"blob\"\nkind = \"subdivided_cube\"\ncenter = [0, 0, 0]\nsize = 100\n\
+         npx = 2\nnpy = 2\nnpz = 3\n\
+         [[objects.deform]]\nkind = \"taper\"\n\
+         f = { shape = \"polynomial\", coefficients = [1, 0, 1e36] }\ng = 1\n",
+    );
+    let out = dir.join("o.exr");
+    for extra in [&["--backend", "gpu"][..], &["--gpu-from", "clip"], &["--backend", "cpu"]] {
+        let mut args = vec!["render", &scene, "--width", "32", "--height", "24", "--out"];
+        let out_s = s(&out);
+        args.push(&out_s);
+        args.extend_from_slice(extra);
+        assert_fails(
+            &imsynth(&args, &[("IMSYNTH_VALIDATION", "1")]),
+            65,
+            &[
+                "cannot deform object 'blob' at frame 0",
+                "deformed position of vertex",
+                "is not finite",
+            ],
+        );
+        assert!(!out.exists(), "{extra:?} wrote the output");
+    }
+}
