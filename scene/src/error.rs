@@ -94,10 +94,12 @@ pub enum ObjError {
     #[error(transparent)]
     Io(#[from] FileError),
     /// `tobj` rejected the text.
-    #[error("{file}: OBJ parse error: {source}")]
+    #[error("{file}: {location}: OBJ parse error: {source}")]
     Parse {
         /// The file (or origin name).
         file: String,
+        /// Where: `line N`, or `whole file` when the line is not known.
+        location: String,
         /// `tobj`'s error.
         #[source]
         source: tobj::LoadError,

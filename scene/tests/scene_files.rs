@@ -289,7 +289,7 @@ const BROKEN: &[(&str, &[&str])] = &[
     ("[image]\nwidth = 5\n", &["missing field `camera`"]),
     ("[camera]\nprojection = \"fisheye\"\n", &["scene.toml:2:14: camera.projection:", "unknown variant `fisheye`"]),
     ("{C}[[objects]]\nkind = \"teapot\"\n", &["scene.toml:4:8: objects[0].kind:", "unknown variant"]),
-    ("{C}[[objects]]\nkind = \"cube\"\ntransforms = [{ translate = [1, 2] }]\n", &["scene.toml:5:29: objects[0].transforms[0].translate:", "length 3"]),
+    ("{C}[[objects]]\nkind = \"cube\"\ntransforms = [{ translate = [1, 2] }]\n", &["scene.toml:5:29: objects[0].transforms[0].translate:", "expected 3 numbers, found 2"]),
     ("{C}[[objects]]\nkind = \"cube\"\ntransforms = [{ shear = 1 }]\n", &["scene.toml:5:17: objects[0].transforms[0]:", "unknown variant `shear`"]),
     ("{C}[[objects]]\nkind = \"cube\"\ntransforms = [{ rotate_axis = { point = [0, 0, 0], axis = [0, 0, 1], angle = 3 } }]\n", &["objects[0].transforms[0]", "angle"]),
     // camera semantics
@@ -460,4 +460,79 @@ proptest! {
             }
         }
     }
+}
+
+/// Issue 11 item 10: a fixed-length array has exactly its length; more or fewer elements are
+/// refused at the array, with the counts (serde's `[T; N]` would drop the extra ones).
+#[test]
+fn fixed_length_arrays_must_have_exactly_their_length() {
+    let cases: &[(&str, &str)] = &[
+        (
+            "[camera]\nlook_at = { eye = [0, 0, 5, \"junk\"], target = [0, 0, 0] }\n",
+            "scene.toml:2:19: camera.look_at.eye: expected 3 numbers, found 4",
+        ),
+        (
+            "[camera]\nlook_at = { eye = [0, 5], target = [0, 0, 0] }\n",
+            "scene.toml:2:19: camera.look_at.eye: expected 3 numbers, found 2",
+        ),
+        (
+            "{C}[[lights]]\nkind = \"point\"\nposition = [0, 1, 0]\ncolor = [1, 1, 1, \"alpha?\"]\n",
+            "scene.toml:6:9: lights[0].color: expected 3 numbers, found 4",
+        ),
+        (
+            "{C}[[objects]]\nkind = \"cube\"\ntransforms = [{ translate = [1, 2, 3, 4] }]\n",
+            "scene.toml:5:29: objects[0].transforms[0].translate: expected 3 numbers, found 4",
+        ),
+        (
+            "{C}[[objects]]\nkind = \"bilinear\"\ncorners = [[0, 0, 0], [1, 0, 0], [0, 1, 0], [1, 1, 0, 9]]\n",
+            "objects[0].corners[3]: expected 3 numbers, found 4",
+        ),
+        (
+            "{C}[[objects]]\nkind = \"bilinear\"\ncorners = [[0, 0, 0], [1, 0, 0], [0, 1, 0]]\n",
+            "objects[0].corners: expected 4 arrays, found 3",
+        ),
+        (
+            "{C}[[objects]]\nkind = \"cube\"\n[[objects.deform]]\nkind = \"ffd\"\nmin = [0, 0, 0]\nmax = [1, 1, 1]\ndivisions = [2, 2, 2, \"x\"]\n",
+            "scene.toml:9:13: objects[0].deform[0].divisions: expected 3 integers, found 4",
+        ),
+        (
+            "{C}[[objects]]\nkind = \"cube\"\n[[objects.deform]]\nkind = \"drag\"\na = [0, 0, 0, 1]\ntarget = [0, 0, 1]\nradius = 1\n",
+            "objects[0].deform[0].a: expected 3 numbers or time-function names, found 4",
+        ),
+    ];
+    let mut failures = Vec::new();
+    for (snippet, expected) in cases {
+        let text = snippet.replace("{C}", CAMERA);
+        match parse(&text) {
+            Ok(_) => failures.push(format!("accepted:\n{text}")),
+            Err(e) if e.to_string().contains(expected) => {}
+            Err(e) => failures.push(format!("expected {expected:?}, got\n  {e}")),
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n\n"));
+    // Exactly the length is accepted.
+    parse_ok(&format!(
+        "{CAMERA}[[lights]]\nkind = \"point\"\nposition = [0, 1, 0]\ncolor = [1, 1, 1]\n"
+    ));
+}
+
+/// Issue 11 item 12: a material whose reflectivity and transparency add up to more than 1 is
+/// refused when the file is read (for both renderers), at its line.
+#[test]
+fn reflectivity_plus_transparency_over_one_names_file_and_line() {
+    let text = format!(
+        "{CAMERA}[[materials]]\nname = \"m\"\nreflectivity = 0.7\ntransparency = 0.6\n\
+         [[objects]]\nkind = \"cube\"\nmaterial = \"m\"\n"
+    );
+    let e = parse(&text).expect_err("0.7 + 0.6 > 1");
+    assert!(
+        e.to_string().starts_with(
+            "scene.toml:6:16: materials[0].transparency: reflectivity + transparency = 1.3"
+        ),
+        "{e}"
+    );
+    let only_reflectivity = text
+        .replace("transparency = 0.6\n", "")
+        .replace("0.7", "1.0");
+    parse_ok(&only_reflectivity);
 }

@@ -12,7 +12,8 @@ use std::process::ExitCode;
 use std::sync::Mutex;
 
 use clap::error::ErrorKind;
-use clap::Parser;
+use clap::FromArgMatches;
+use imsynth_scene::io::atomic_write::remove_pending_temporaries_then;
 use imsynth_scene::Error;
 
 use crate::cli::{Cli, Command};
@@ -57,12 +58,21 @@ fn clap_one_line(e: &clap::Error) -> String {
     let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
     let first = lines.next().unwrap_or("invalid command line");
     let mut out = first.strip_prefix("error: ").unwrap_or(first).to_string();
+    // What follows the first line: the list it announces (the missing arguments, say), a tip,
+    // the usage; "For more information" is dropped.
+    let mut listed = Vec::new();
     for line in lines {
         if let Some(tip) = line.strip_prefix("tip: ") {
             out.push_str(&format!("; {tip}"));
         } else if let Some(usage) = line.strip_prefix("Usage: ") {
             out.push_str(&format!("; usage: {usage}"));
+        } else if !line.starts_with("For more information") {
+            listed.push(line);
         }
+    }
+    if !listed.is_empty() {
+        let first = out.find("; ").unwrap_or(out.len());
+        out.insert_str(first, &format!(" {}", listed.join(", ")));
     }
     out
 }
@@ -94,7 +104,10 @@ fn install_quiet_panic_hook() {
 #[must_use]
 pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     install_quiet_panic_hook();
-    let cli = match Cli::try_parse_from(args) {
+    let parsed = crate::cli::command()
+        .try_get_matches_from(args)
+        .and_then(|matches| Cli::from_arg_matches(&matches));
+    let cli = match parsed {
         Ok(cli) => cli,
         Err(e) => {
             return match e.kind() {
@@ -104,7 +117,9 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
                     ExitCode::SUCCESS
                 }
                 ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                    let _ = e.print();
+                    // No command: the error line, then the help, both on stderr.
+                    report("no command given (the commands are listed below)");
+                    eprint!("\n{}", e.render());
                     ExitCode::from(ExitStatus::Usage.code())
                 }
                 _ => {
@@ -133,15 +148,35 @@ pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
     ExitCode::from(status.code())
 }
 
-/// [`main_with`] on the process's arguments.
+/// SIGINT and SIGTERM end the process with 128 + the signal's number (the shell's
+/// convention) after removing the temporary files of the writes under way, so an interrupted
+/// run leaves its outputs as they were and nothing beside them. The handler runs on a thread
+/// of its own (signal-hook's iterator), not in the signal's context.
+fn install_signal_handler() {
+    use signal_hook::consts::{SIGINT, SIGTERM};
+    // Should the handler not install, the signals keep their default action (the process
+    // ends, possibly leaving a temporary file): no reason to refuse the command.
+    let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) else {
+        return;
+    };
+    std::thread::spawn(move || {
+        if let Some(signal) = signals.forever().next() {
+            remove_pending_temporaries_then(|_| std::process::exit(128 + signal));
+        }
+    });
+}
+
+/// [`main_with`] on the process's arguments, with the SIGINT and SIGTERM handler installed.
 #[must_use]
 pub fn main() -> ExitCode {
+    install_signal_handler();
     main_with(std::env::args_os())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use clap::Parser;
 
     #[test]
     fn clap_errors_fold_into_one_line() {
@@ -150,6 +185,13 @@ mod tests {
         assert!(!line.contains('\n'));
         assert!(
             line.contains("--widht") && line.contains("usage: imsynth render"),
+            "{line}"
+        );
+        // The arguments clap lists after its first line stay in the message.
+        let e = Cli::try_parse_from(["imsynth", "mesh", "sphere"]).unwrap_err();
+        let line = clap_one_line(&e);
+        assert!(
+            line.starts_with("the following required arguments were not provided: --out <OUT>;"),
             "{line}"
         );
     }

@@ -22,6 +22,20 @@ pub struct Cli {
     pub command: Command,
 }
 
+/// The clap command of [`Cli`], with the help text built at run time: `imsynth mesh --help`
+/// lists every object kind with its fields.
+#[must_use]
+pub fn command() -> clap::Command {
+    use clap::CommandFactory;
+    Cli::command().mut_subcommand("mesh", |mesh| {
+        mesh.after_help(format!(
+            "Kinds and their parameters (as in a scene file's [[objects]]; every kind also \
+             takes transforms):\n{}",
+            imsynth_scene::format::object_kinds_help()
+        ))
+    })
+}
+
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {

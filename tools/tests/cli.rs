@@ -420,3 +420,295 @@ fn devices_lists_each_device_with_driver_and_limits() {
         );
     }
 }
+
+/// Issue 11 item 12: clap's missing-argument error keeps the arguments' names; bare `imsynth`
+/// says what is wrong on one line, then prints the help, all on stderr, exit 2.
+#[test]
+fn missing_arguments_and_a_missing_command_are_named() {
+    assert_fails(
+        &imsynth(&["mesh", "sphere"], &[]),
+        2,
+        &["the following required arguments were not provided: --out <OUT>"],
+    );
+    let bare = imsynth(&[], &[]);
+    assert_code(&bare, 2);
+    assert!(bare.stdout.is_empty(), "{}", bare.stdout);
+    assert!(
+        bare.stderr.starts_with("imsynth: error: no command given"),
+        "{}",
+        bare.stderr
+    );
+    assert!(
+        bare.stderr.contains("Usage:") && bare.stderr.contains("render"),
+        "{}",
+        bare.stderr
+    );
+}
+
+/// Issue 11 item 12 and issue 12 item 7: `imsynth mesh` creates a missing output folder;
+/// an output it cannot create is reported by the `--out` path, not a temporary name; the
+/// help lists the kinds with their parameters.
+#[test]
+fn mesh_creates_its_folder_and_reports_the_out_path() {
+    let dir = scratch("mesh-out");
+    let out = dir.join("new").join("deeper").join("c.obj");
+    let run = imsynth(&["mesh", "cube", "--out", &out.to_string_lossy()], &[]);
+    assert_code(&run, 0);
+    assert!(out.is_file());
+    // A folder that cannot be made (a file is in the way): the error names the path asked for.
+    let blocked = dir.join("new").join("deeper").join("c.obj").join("x.obj");
+    let run = imsynth(&["mesh", "cube", "--out", &blocked.to_string_lossy()], &[]);
+    assert_fails(&run, 74, &[&dir.join("new/deeper/c.obj").to_string_lossy()]);
+    assert!(!run.stderr.contains(".tmp"), "{}", run.stderr);
+    let help = imsynth(&["mesh", "--help"], &[]);
+    assert_code(&help, 0);
+    for line in [
+        "sphere: center, radius, npv, nph",
+        "obj: path (required)",
+        "terrain:",
+    ] {
+        assert!(help.stdout.contains(line), "{line}: {}", help.stdout);
+    }
+}
+
+/// Issue 11 item 12: OBJ lines the parser rejects are named by file and line, and classic
+/// Mac OS line ends are reported as such.
+#[test]
+fn obj_parse_errors_name_file_and_line() {
+    let dir = scratch("obj-lines");
+    let cases = [
+        (
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 x 1\nf 1 2 3\n",
+            "bad.obj: line 4: OBJ parse error",
+        ),
+        (
+            "v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r",
+            "bad.obj: line 1: a carriage return without a line feed",
+        ),
+    ];
+    for (text, fragment) in cases {
+        let obj = write(&dir, "bad.obj", text);
+        let scene = write(
+            &dir,
+            "s.toml",
+            "[camera]\nlook_at = { eye = [0, 0, 3], target = [0, 0, 0] }\n[[objects]]\nkind = \"obj\"\npath = \"bad.obj\"\n",
+        );
+        let out = dir.join("o.exr").to_string_lossy().into_owned();
+        let run = imsynth(&["render", &scene, "--backend", "cpu", "--out", &out], &[]);
+        assert_fails(&run, 65, &[fragment]);
+        let spec = write(&dir, "spec.toml", "[[deform]]\nkind = \"twist\"\nf = 0.5\n");
+        let deformed = dir.join("d.obj").to_string_lossy().into_owned();
+        let run = imsynth(
+            &[
+                "deform",
+                &obj,
+                "--spec",
+                &spec,
+                "--out",
+                &deformed,
+                "--backend",
+                "cpu",
+            ],
+            &[],
+        );
+        assert_fails(&run, 65, &[fragment]);
+        let _ = std::fs::remove_file(obj);
+    }
+}
+
+/// Issue 11 item 14: two runs of one command write the same bytes: EXR (its `imsynth.*`
+/// header attributes in a fixed order), PNG and OBJ.
+#[test]
+fn outputs_are_byte_identical_across_runs() {
+    let dir = scratch("bytes");
+    let scene = write(&dir, "tiny.toml", TINY);
+    let cube = dir.join("cube.obj").to_string_lossy().into_owned();
+    let spec = write(
+        &dir,
+        "twist.toml",
+        "[[deform]]\nkind = \"twist\"\nf = 0.5\n",
+    );
+    let mut runs = Vec::new();
+    // Three runs: a HashMap's order of four attributes repeats by chance 1 time in 24.
+    for i in 0..3 {
+        let out = dir.join(format!("r{i}.exr")).to_string_lossy().into_owned();
+        let mesh = dir.join(format!("m{i}.obj")).to_string_lossy().into_owned();
+        let deformed = dir.join(format!("d{i}.obj")).to_string_lossy().into_owned();
+        let render = ["render", &scene, "--backend", "cpu", "--png", "--out", &out];
+        assert_code(&imsynth(&render, &[]), 0);
+        assert_code(&imsynth(&["mesh", "torus", "--out", &mesh], &[]), 0);
+        assert_code(&imsynth(&["mesh", "cube", "--out", &cube], &[]), 0);
+        let deform = [
+            "deform",
+            &cube,
+            "--spec",
+            &spec,
+            "--out",
+            &deformed,
+            "--backend",
+            "cpu",
+        ];
+        assert_code(&imsynth(&deform, &[]), 0);
+        let read = |p: &std::path::Path| std::fs::read(p).unwrap();
+        let exr = std::path::PathBuf::from(&out);
+        runs.push([
+            read(&exr),
+            read(&exr.with_extension("png")),
+            read(std::path::Path::new(&mesh)),
+            read(std::path::Path::new(&deformed)),
+        ]);
+    }
+    for (i, run) in runs.iter().enumerate().skip(1) {
+        for (k, name) in ["EXR", "PNG", "mesh OBJ", "deformed OBJ"]
+            .iter()
+            .enumerate()
+        {
+            assert!(
+                run[k] == runs[0][k],
+                "run {i}: the {name} bytes differ from run 0"
+            );
+        }
+    }
+}
+
+/// Issue 11 item 15: the EXR and PNG of a run are a set: when the PNG cannot be written (here
+/// a folder is in its place) the old EXR is kept, and no temporary file remains.
+#[test]
+fn a_failed_png_leaves_the_previous_exr_in_place() {
+    let dir = scratch("pairs");
+    let scene = write(&dir, "tiny.toml", TINY);
+    let out = dir.join("o.exr");
+    std::fs::write(&out, b"the previous render").unwrap();
+    std::fs::create_dir(dir.join("o.png")).unwrap();
+    let run = imsynth(
+        &[
+            "render",
+            &scene,
+            "--backend",
+            "cpu",
+            "--png",
+            "--out",
+            &out.to_string_lossy(),
+        ],
+        &[],
+    );
+    assert_fails(&run, 74, &["o.png", "not a regular file"]);
+    assert_eq!(std::fs::read(&out).unwrap(), b"the previous render");
+    let mut left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    left.sort();
+    assert_eq!(left, ["o.exr", "o.png", "tiny.toml"]);
+}
+
+/// Issue 11 item 15: of concurrent runs to one `--out`, the EXR and PNG left behind come from
+/// the same run (each run has its own width, so a mixed pair shows as two sizes).
+#[test]
+fn concurrent_runs_to_one_out_leave_a_matching_pair() {
+    let dir = scratch("concurrent");
+    let scene = write(&dir, "tiny.toml", TINY);
+    let out = dir.join("o.exr");
+    let runs: Vec<_> = (0..12_u32)
+        .map(|i| {
+            std::process::Command::new(env!("CARGO_BIN_EXE_imsynth"))
+                .args(["render", &scene, "--backend", "cpu", "--png"])
+                .args(["--width", &(24 + i).to_string()])
+                .args(["--out", &out.to_string_lossy()])
+                .stdout(std::process::Stdio::null())
+                .stderr(std::process::Stdio::null())
+                .spawn()
+                .unwrap()
+        })
+        .collect();
+    for mut run in runs {
+        assert!(run.wait().unwrap().success());
+    }
+    let exr = read_exr(&out).unwrap().framebuffer;
+    let (w, h) = image::image_dimensions(out.with_extension("png")).unwrap();
+    assert_eq!(
+        (exr.width, exr.height),
+        (w, h),
+        "the EXR and PNG are of different runs"
+    );
+}
+
+/// Issue 11 item 15: SIGTERM and SIGINT end a run with 128 + the signal's number (the
+/// handler that removes the temporary files ran) and leave no temporary file. The delays
+/// count from the handler's installation; the render takes seconds (11 s on 2 cores), so
+/// every signal arrives while it runs.
+#[test]
+fn signals_end_a_render_without_leaving_temporaries() {
+    let dir = scratch("signals");
+    let scene = write(
+        &dir,
+        "big.toml",
+        &TINY
+            .replace("width = 24", "width = 2400")
+            .replace("height = 16", "height = 1800"),
+    );
+    let out = dir.join("o.exr").to_string_lossy().into_owned();
+    let mut interrupted = 0;
+    for (i, delay_ms) in [0_u64, 50, 150, 300, 600].into_iter().enumerate() {
+        let (signal, code) = if i % 2 == 0 {
+            ("TERM", 143)
+        } else {
+            ("INT", 130)
+        };
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_imsynth"))
+            .args([
+                "render",
+                &scene,
+                "--renderer",
+                "raytrace",
+                "--backend",
+                "cpu",
+            ])
+            .args(["--png", "--out", &out])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // From the moment the handler is installed (the process catches both signals).
+        let caught = |pid: u32| {
+            let status = std::fs::read_to_string(format!("/proc/{pid}/status")).unwrap();
+            let mask = status
+                .lines()
+                .find_map(|l| l.strip_prefix("SigCgt:"))
+                .map(|m| u64::from_str_radix(m.trim(), 16).unwrap())
+                .unwrap();
+            mask & 0x4002 == 0x4002 // bits 1 and 14: SIGINT (2) and SIGTERM (15)
+        };
+        let start = std::time::Instant::now();
+        while !caught(child.id()) {
+            assert!(
+                start.elapsed().as_secs() < 30,
+                "no signal handler after 30 s"
+            );
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        let kill = std::process::Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        let status = child.wait().unwrap();
+        assert_eq!(
+            status.code(),
+            Some(code),
+            "SIG{signal} after {delay_ms} ms: {status}"
+        );
+        interrupted += 1;
+        let temporaries: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .filter(|n| n.ends_with(".tmp"))
+            .collect();
+        assert!(
+            temporaries.is_empty(),
+            "after {delay_ms} ms: {temporaries:?}"
+        );
+    }
+    assert_eq!(interrupted, 5);
+}

@@ -308,7 +308,7 @@ fn scene_deformations_name_their_field_and_line() {
         ),
         (
             "[[objects.deform]]\nkind = \"enlt\"\ntransformation = \"shear\"\n",
-            "8:18: unknown variant `shear`",
+            "8:18: objects[0].deform[0].transformation: unknown variant `shear`",
         ),
     ];
     for (i, (extra, fragment)) in cases.iter().enumerate() {
@@ -690,4 +690,85 @@ fn undisplaced_lattices_leave_the_mesh_unchanged() {
             }
         }
     }
+}
+
+/// Issue 11 item 9: a deformation that collapses every face (a pinch with ratio 0 squeezes
+/// the cube onto its axis) is bad input, not an internal error.
+#[test]
+fn deformation_that_collapses_every_face_exits_65() {
+    let dir = scratch("collapse");
+    let cube = dir.join("cube.obj");
+    assert_code(&imsynth(&["mesh", "cube", "--out", &s(&cube)], &[]), 0);
+    let spec = write(
+        &dir,
+        "pinch.toml",
+        "[[deform]]\nkind = \"pinch\"\nzmin = -1\nzmax = 1\nf = 0\n",
+    );
+    let out = dir.join("out.obj");
+    for backend in ["cpu", "gpu"] {
+        let run = deform_checked(&s(&cube), &spec, &s(&out), backend);
+        assert_code(&run, 65);
+        assert!(
+            run.stderr.contains("cube.obj")
+                && run.stderr.contains("collapses every face")
+                && !run.stderr.contains("internal error"),
+            "{}",
+            run.stderr
+        );
+        assert!(!out.exists(), "{backend} wrote the output");
+    }
+}
+
+/// Issue 11 item 11: the same control point moved twice is refused, naming both entries.
+#[test]
+fn ffd_moves_of_one_point_twice_are_refused_naming_both() {
+    let dir = scratch("twice");
+    let lattice = "min = [0, 0, 0]\nmax = [1, 1, 1]\ndivisions = [1, 1, 1]\n";
+    let moves = "moves = [\n  { index = [1, 0, 0], by = [0, 0, 1] },\n  { index = [0, 1, 0], by = [0, 0, 1] },\n  { index = [1, 0, 0], to = [2, 0, 0] },\n]\n";
+    let spec = format!("[[deform]]\nkind = \"ffd\"\n{lattice}{moves}");
+    let err = parse_spec(&spec, Path::new("twice.toml")).expect_err("a point moved twice");
+    assert_eq!(
+        err.to_string(),
+        "twice.toml:9:13: deform[0].moves[2].index: [1, 0, 0] is moved already by \
+         deform[0].moves[0]: each control point is moved at most once"
+    );
+    let cylinder = "[[deform]]\nkind = \"cylindrical_ffd\"\nbase = [0, 0, 0]\nradius = 1\nheight = 1\ndivisions = [1, 4, 1]\n";
+    let err = parse_spec(&format!("{cylinder}{moves}"), Path::new("c.toml"))
+        .expect_err("a grid point moved twice");
+    assert!(
+        err.to_string()
+            .contains("moves[2].index: [1, 0, 0] is moved already by deform[0].moves[0]"),
+        "{err}"
+    );
+    // Distinct points are fine, and a scene file says the same with its object's path.
+    let distinct = spec.replace("index = [1, 0, 0], to", "index = [1, 1, 1], to");
+    parse_spec(&distinct, Path::new("ok.toml")).expect("three distinct points");
+    let scene = write(
+        &dir,
+        "s.toml",
+        &format!(
+            "[camera]\nlook_at = {{ eye = [0, 0, 5], target = [0, 0, 0] }}\n[[objects]]\n\
+             kind = \"cube\"\n[[objects.deform]]\nkind = \"ffd\"\n{lattice}{moves}"
+        ),
+    );
+    let run = imsynth(
+        &[
+            "render",
+            &scene,
+            "--backend",
+            "cpu",
+            "--out",
+            &s(&dir.join("o.exr")),
+        ],
+        &[],
+    );
+    assert_fails(
+        &run,
+        65,
+        &[
+            "s.toml:13:",
+            "objects[0].deform[0].moves[2].index",
+            "deform[0].moves[0]",
+        ],
+    );
 }

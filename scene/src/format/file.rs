@@ -5,6 +5,8 @@
 
 use serde::Deserialize;
 
+use super::fixed;
+
 pub use super::deform::{AnimationSection, DeformEntry, ExtensionName, TimeFunctionEntry};
 
 /// A whole scene file.
@@ -16,6 +18,7 @@ pub struct SceneFile {
     /// `[camera]`.
     pub camera: CameraSection,
     /// Ambient intensity Ia.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub ambient: Option<[f64; 3]>,
     /// Drop back faces.
     pub cull_backfaces: Option<bool>,
@@ -68,6 +71,7 @@ pub struct CameraSection {
     /// Orthographic: principal view.
     pub view: Option<OrthoViewName>,
     /// Parallel: view window `[left, bottom, right, top]`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub window: Option<[f64; 4]>,
     /// Parallel: half height of a centred view window.
     pub half_height: Option<f64>,
@@ -90,10 +94,13 @@ pub struct CameraSection {
 #[serde(deny_unknown_fields)]
 pub struct LookAt {
     /// Eye position.
+    #[serde(deserialize_with = "fixed::array")]
     pub eye: [f64; 3],
     /// Point looked at.
+    #[serde(deserialize_with = "fixed::array")]
     pub target: [f64; 3],
     /// Up vector.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub up: Option<[f64; 3]>,
 }
 
@@ -108,6 +115,7 @@ pub struct Observer {
     /// Elevation φ.
     pub phi_deg: f64,
     /// The observed point O.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub target: Option<[f64; 3]>,
     /// Screen distance D for a perspective projection.
     pub screen_distance: Option<f64>,
@@ -118,14 +126,19 @@ pub struct Observer {
 #[serde(deny_unknown_fields)]
 pub struct Phigs {
     /// View reference point.
+    #[serde(deserialize_with = "fixed::array")]
     pub vrp: [f64; 3],
     /// View plane normal.
+    #[serde(deserialize_with = "fixed::array")]
     pub vpn: [f64; 3],
     /// View up vector.
+    #[serde(deserialize_with = "fixed::array")]
     pub vup: [f64; 3],
     /// Projection reference point (u, v, n).
+    #[serde(deserialize_with = "fixed::array")]
     pub prp: [f64; 3],
     /// Window `[umin, vmin, umax, vmax]`.
+    #[serde(deserialize_with = "fixed::array")]
     pub window: [f64; 4],
     /// Front clipping plane n.
     pub front: f64,
@@ -190,12 +203,16 @@ pub struct LightEntry {
     /// Light kind.
     pub kind: LightKind,
     /// Direction (directional, spot).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub direction: Option<[f64; 3]>,
     /// Position (point, spot).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub position: Option<[f64; 3]>,
     /// Intensity Ip.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub color: Option<[f64; 3]>,
     /// Attenuation (c, l, q).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub attenuation: Option<[f64; 3]>,
     /// Spot half-angle.
     pub cutoff_deg: Option<f64>,
@@ -222,6 +239,7 @@ pub struct MaterialEntry {
     /// Name objects refer to.
     pub name: String,
     /// Base colour.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub color: Option<[f64; 3]>,
     /// Ambient coefficient.
     pub ka: Option<f64>,
@@ -264,6 +282,7 @@ pub struct ObjectEntry {
     /// How the parent's control functions extend over this object.
     pub extension: Option<ExtensionName>,
     /// Primitive centre.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub center: Option<[f64; 3]>,
     /// Cube side.
     pub size: Option<f64>,
@@ -293,6 +312,7 @@ pub struct ObjectEntry {
     pub path: Option<String>,
     /// Control points: the `count_u x count_v` grid of a Bezier or B-spline surface (row-major,
     /// `P_ij` at `i * count_v + j`) or the profile of a surface of revolution.
+    #[serde(default, deserialize_with = "fixed::option_vec")]
     pub points: Option<Vec<[f64; 3]>>,
     /// Control points along u.
     pub count_u: Option<usize>,
@@ -315,28 +335,35 @@ pub struct ObjectEntry {
     /// Tessellation cells along v.
     pub div_v: Option<u32>,
     /// Bilinear patch or mountain base corners `p00, p10, p01, p11`.
+    #[serde(default, deserialize_with = "fixed::option_nested")]
     pub corners: Option<[[f64; 3]; 4]>,
     /// Ruled surface: first curve's control points.
+    #[serde(default, deserialize_with = "fixed::option_vec")]
     pub curve0: Option<Vec<[f64; 3]>>,
     /// Ruled surface: second curve's control points.
+    #[serde(default, deserialize_with = "fixed::option_vec")]
     pub curve1: Option<Vec<[f64; 3]>>,
     /// Surface of revolution axis.
     pub axis: Option<AxisName>,
     /// Sweeps: control points of the closed (periodic) B-spline curve in the plane z = 0.
+    #[serde(default, deserialize_with = "fixed::option_vec")]
     pub curve: Option<Vec<[f64; 2]>>,
     /// Translational sweep direction.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub direction: Option<[f64; 3]>,
     /// Translational sweep length.
     pub distance: Option<f64>,
     /// Rotational sweep angle about y.
     pub angle_deg: Option<f64>,
     /// Conical sweep apex.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub apex: Option<[f64; 3]>,
     /// Conical sweep: scale of the curve at the top (0 = a cone to the apex).
     pub top_scale: Option<f64>,
     /// Terrain subdivision levels (grid of `2^levels + 1` samples per side).
     pub levels: Option<u32>,
     /// Terrain extent `[x, z]`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub extent: Option<[f64; 2]>,
     /// Terrain initial displacement amplitude.
     pub amplitude: Option<f64>,
@@ -439,6 +466,28 @@ pub enum ObjectKind {
 }
 
 impl ObjectKind {
+    /// Every kind, in the order of the format's documentation.
+    pub const ALL: [Self; 18] = [
+        Self::Cube,
+        Self::Sphere,
+        Self::Cylinder,
+        Self::Cone,
+        Self::Torus,
+        Self::SubdividedCube,
+        Self::Obj,
+        Self::BezierSurface,
+        Self::BsplineSurface,
+        Self::Bilinear,
+        Self::Ruled,
+        Self::Revolution,
+        Self::TranslationalSweep,
+        Self::RotationalSweep,
+        Self::ConicalSweep,
+        Self::Terrain,
+        Self::Heightfield,
+        Self::Mountain,
+    ];
+
     /// The name used in the file.
     #[must_use]
     pub fn name(self) -> &'static str {
@@ -482,14 +531,18 @@ pub enum ShadingName {
 #[serde(deny_unknown_fields, rename_all = "snake_case")]
 pub enum TransformStep {
     /// `{ translate = [dx, dy, dz] }`.
+    #[serde(deserialize_with = "fixed::array")]
     Translate([f64; 3]),
     /// `{ scale = [ex, ey, ez] }` about the origin.
+    #[serde(deserialize_with = "fixed::array")]
     Scale([f64; 3]),
     /// `{ scale_about = { center = [..], factors = [..] } }`.
     ScaleAbout {
         /// Fixed point.
+        #[serde(deserialize_with = "fixed::array")]
         center: [f64; 3],
         /// Factors.
+        #[serde(deserialize_with = "fixed::array")]
         factors: [f64; 3],
     },
     /// `{ rotate_x_deg = a }`.
@@ -501,8 +554,10 @@ pub enum TransformStep {
     /// `{ rotate_axis = { point = [..], axis = [..], angle_deg = a } }`.
     RotateAxis {
         /// A point on the axis.
+        #[serde(deserialize_with = "fixed::array")]
         point: [f64; 3],
         /// Axis direction.
+        #[serde(deserialize_with = "fixed::array")]
         axis: [f64; 3],
         /// Angle, right-handed about `axis`.
         angle_deg: f64,

@@ -158,31 +158,40 @@ impl SpanTree {
         span
     }
 
-    /// The path of the innermost value whose span contains byte `offset`.
+    /// The path of the innermost value whose span contains byte `offset`. A table's own span
+    /// need not cover its children (`[[objects.deform]]` after `[[objects]]`), so every
+    /// child is searched, not only those whose parent's span contains `offset`.
     #[must_use]
     pub fn path_at(&self, offset: usize) -> FieldPath {
         let mut path = FieldPath::root();
-        let mut node = &self.root;
-        loop {
-            let contains = |v: &Spanned<Node>| v.span().contains(&offset);
-            let next = match node {
-                Node::Table(t) => t
-                    .iter()
-                    .find(|(_, v)| contains(v))
-                    .map(|(k, v)| (Segment::Key(k.clone()), v)),
-                Node::Array(a) => a
-                    .iter()
-                    .position(contains)
-                    .map(|i| (Segment::Index(i), &a[i])),
-                Node::Leaf => None,
-            };
-            let Some((seg, child)) = next else {
-                return path;
-            };
-            path.0.push(seg);
-            node = child.get_ref();
-        }
+        descend(&self.root, offset, &mut path);
+        path
     }
+}
+
+/// Extends `path` to the innermost value under `node` whose span contains `offset`; whether
+/// one was found (`path` is left as it was otherwise).
+fn descend(node: &Node, offset: usize, path: &mut FieldPath) -> bool {
+    let children: Vec<(Segment, &Spanned<Node>)> = match node {
+        Node::Table(t) => t
+            .iter()
+            .map(|(k, v)| (Segment::Key(k.clone()), v))
+            .collect(),
+        Node::Array(a) => a
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (Segment::Index(i), v))
+            .collect(),
+        Node::Leaf => return false,
+    };
+    for (seg, child) in children {
+        path.0.push(seg);
+        if descend(child.get_ref(), offset, path) || child.span().contains(&offset) {
+            return true;
+        }
+        path.0.pop();
+    }
+    false
 }
 
 /// 1-based line and column (in characters) of byte `offset` in `text`; an offset past the end

@@ -85,6 +85,27 @@ pub fn build_materials(entries: &[MaterialEntry], base_dir: &Path) -> Result<Mat
         let ior = e
             .ior
             .map_or(Ok(f64::from(d.ior)), |n| positive(&f("ior"), n))?;
+        let reflectivity = e
+            .reflectivity
+            .map_or(Ok(d.reflectivity), |k| unit(&f("reflectivity"), k))?;
+        let transparency = e
+            .transparency
+            .map_or(Ok(d.transparency), |k| unit(&f("transparency"), k))?;
+        if reflectivity + transparency > 1.0 {
+            let field = if e.transparency.is_some() {
+                "transparency"
+            } else {
+                "reflectivity"
+            };
+            return invalid(
+                &f(field),
+                format!(
+                    "reflectivity + transparency = {} exceeds 1 (the light a surface reflects \
+                     and transmits is at most what reaches it)",
+                    reflectivity + transparency
+                ),
+            );
+        }
         out.materials.push(Material {
             color: rgb,
             ka: e.ka.map_or(Ok(d.ka), |k| unit(&f("ka"), k))?,
@@ -92,12 +113,8 @@ pub fn build_materials(entries: &[MaterialEntry], base_dir: &Path) -> Result<Mat
             ks: e.ks.map_or(Ok(d.ks), |k| unit(&f("ks"), k))?,
             shininess: to_f32(&f("shininess"), shininess)?,
             texture,
-            reflectivity: e
-                .reflectivity
-                .map_or(Ok(d.reflectivity), |k| unit(&f("reflectivity"), k))?,
-            transparency: e
-                .transparency
-                .map_or(Ok(d.transparency), |k| unit(&f("transparency"), k))?,
+            reflectivity,
+            transparency,
             ior: to_f32(&f("ior"), ior)?,
         });
         out.names

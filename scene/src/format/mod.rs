@@ -11,6 +11,7 @@ mod camera;
 mod check;
 pub mod deform;
 mod file;
+mod fixed;
 mod lights;
 mod locate;
 mod materials;
@@ -56,6 +57,25 @@ pub const DEFAULT_AMBIENT: [f64; 3] = [0.1, 0.1, 0.1];
 /// Largest scene file read (64 MiB): a scene is text, and this keeps a wrong path (a device,
 /// a huge binary) from exhausting memory.
 pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
+
+/// Every object kind with its fields, one line each (`sphere: center, radius, npv, nph`;
+/// required fields marked `(required)`), for `imsynth mesh --help`.
+#[must_use]
+pub fn object_kinds_help() -> String {
+    file::ObjectKind::ALL
+        .iter()
+        .map(|&kind| {
+            let (allowed, required) = objects::kind_fields(kind);
+            let fields: Vec<String> = required
+                .iter()
+                .map(|f| format!("{f} (required)"))
+                .chain(allowed.iter().map(|f| (*f).to_string()))
+                .collect();
+            format!("  {}: {}", kind.name(), fields.join(", "))
+        })
+        .collect::<Vec<_>>()
+        .join("\n")
+}
 
 /// Command-line overrides applied while converting (the camera depends on the image size).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -422,6 +442,23 @@ fn build_animation(f: &SceneFile, scene: &Scene) -> Result<Animation, Invalid> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn object_kinds_help_lists_every_kind_with_its_fields() {
+        let help = object_kinds_help();
+        assert_eq!(help.lines().count(), file::ObjectKind::ALL.len());
+        assert!(
+            help.contains("  sphere: center, radius, npv, nph\n"),
+            "{help}"
+        );
+        assert!(help.contains("  obj: path (required)\n"), "{help}");
+        // Every kind parses under the name it is listed by.
+        for line in help.lines() {
+            let name = line.trim().split(':').next().unwrap_or_default();
+            let kind: Result<file::ObjectKind, _> = toml::Value::String(name.into()).try_into();
+            assert!(kind.is_ok(), "{name}");
+        }
+    }
 
     #[test]
     fn fnv1a_64_known_vectors() {

@@ -143,6 +143,31 @@ fn points(
     Ok(n)
 }
 
+/// The fields object kind `kind` allows and requires (besides `kind`, `name`, `material`,
+/// `shading`, `transforms` and the deformation fields every object has).
+#[must_use]
+pub fn kind_fields(kind: ObjectKind) -> (&'static [&'static str], &'static [&'static str]) {
+    use ObjectKind as K;
+    match kind {
+        K::Cube => (&["center", "size"], &[]),
+        K::SubdividedCube => (&["center", "size", "npx", "npy", "npz"], &[]),
+        K::Sphere => (&["center", "radius", "npv", "nph"], &[]),
+        K::Cylinder | K::Cone => (&["center", "radius", "height", "npv", "nph"], &[]),
+        K::Torus => (
+            &[
+                "center",
+                "inner_radius",
+                "outer_radius",
+                "n_major",
+                "n_minor",
+            ],
+            &[],
+        ),
+        K::Obj => (&[], &["path"]),
+        kind => super::modelling::params(kind).unwrap_or((&[], &[])),
+    }
+}
+
 /// The mesh of `entry`'s primitive or OBJ file.
 fn build_mesh(
     entry: &ObjectEntry,
@@ -172,24 +197,7 @@ fn build_mesh(
     .into_iter()
     .chain(super::modelling::present(entry))
     .collect::<Vec<_>>();
-    let (allowed, required): (&[&str], &[&str]) = match entry.kind {
-        K::Cube => (&["center", "size"], &[]),
-        K::SubdividedCube => (&["center", "size", "npx", "npy", "npz"], &[]),
-        K::Sphere => (&["center", "radius", "npv", "nph"], &[]),
-        K::Cylinder | K::Cone => (&["center", "radius", "height", "npv", "nph"], &[]),
-        K::Torus => (
-            &[
-                "center",
-                "inner_radius",
-                "outer_radius",
-                "n_major",
-                "n_minor",
-            ],
-            &[],
-        ),
-        K::Obj => (&[], &["path"]),
-        kind => super::modelling::params(kind).unwrap_or((&[], &[])),
-    };
+    let (allowed, required) = kind_fields(entry.kind);
     check_params(
         path,
         &format!("kind = \"{}\"", entry.kind.name()),

@@ -34,7 +34,7 @@ use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
-use crate::io::atomic_write::write_atomically;
+use crate::io::atomic_write::write_bytes_atomically;
 
 /// Header attribute naming the device that rendered the image.
 pub const ATTR_DEVICE: &str = "imsynth.device";
@@ -157,26 +157,88 @@ fn layer(fb: &Framebuffer, meta: &ExrMetadata) -> Layer<AnyChannels<FlatSamples>
 /// Writes `framebuffer` to `path` as an imsynth EXR (see the module docs), atomically.
 ///
 /// # Errors
-/// [`ImageIoError::Encode`] for an empty or inconsistent framebuffer or an encoder failure,
-/// [`ImageIoError::File`] when the file cannot be created or written. On error no partial file
-/// or temporary file remains.
+/// As [`encode_exr`], or [`ImageIoError::File`] when the file cannot be created or written. On
+/// error no partial file or temporary file remains.
 pub fn write_exr(
     path: &Path,
     framebuffer: &Framebuffer,
     meta: &ExrMetadata,
 ) -> Result<(), ImageIoError> {
+    let bytes = encode_exr(path, framebuffer, meta)?;
+    Ok(write_bytes_atomically(path, &bytes)?)
+}
+
+/// The bytes of the imsynth EXR of `framebuffer` (see the module docs); `path` names the file
+/// in errors. The same framebuffer and metadata give the same bytes.
+///
+/// # Errors
+/// [`ImageIoError::Encode`] for an empty or inconsistent framebuffer or an encoder failure.
+pub fn encode_exr(
+    path: &Path,
+    framebuffer: &Framebuffer,
+    meta: &ExrMetadata,
+) -> Result<Vec<u8>, ImageIoError> {
     let encode = |reason: String| ImageIoError::Encode {
         path: path.to_path_buf(),
         reason,
     };
     check_framebuffer(framebuffer).map_err(encode)?;
     let image = Image::from_layer(layer(framebuffer, meta));
-    write_atomically(path, |writer| {
-        image.write().to_buffered(writer).map_err(|e| match e {
-            exr::error::Error::Io(source) => FileError::on("write", path)(source).into(),
-            other => encode(other.to_string()),
-        })
-    })
+    let mut bytes = Cursor::new(Vec::new());
+    image
+        .write()
+        .to_buffered(&mut bytes)
+        .map_err(|e| encode(e.to_string()))?;
+    let mut bytes = bytes.into_inner();
+    sort_header_attributes(&mut bytes).map_err(encode)?;
+    Ok(bytes)
+}
+
+/// Puts the attributes of a single-part EXR header in name order, in place, so the file's
+/// bytes do not depend on the order the `exr` crate takes them from its `HashMap` (random per
+/// process). The header keeps its length, so the offset table after it stays right; OpenEXR
+/// itself writes attributes in name order.
+///
+/// A header is the magic number and version (8 bytes), then attributes, each `name\0
+/// type\0 size(i32 LE) value[size]`, and an empty name (one zero byte) after the last.
+fn sort_header_attributes(bytes: &mut [u8]) -> Result<(), String> {
+    let broken = || "the encoder wrote a header that does not parse".to_string();
+    let zero_after = |from: usize| -> Result<usize, String> {
+        let rest = bytes.get(from..).ok_or_else(broken)?;
+        rest.iter()
+            .position(|&b| b == 0)
+            .map(|i| from + i)
+            .ok_or_else(broken)
+    };
+    let mut attributes: Vec<(usize, usize)> = Vec::new();
+    let mut at = 8;
+    while *bytes.get(at).ok_or_else(broken)? != 0 {
+        let name_end = zero_after(at)?;
+        let size_at = zero_after(name_end + 1)? + 1;
+        let size = bytes
+            .get(size_at..size_at + 4)
+            .and_then(|b| <[u8; 4]>::try_from(b).ok())
+            .map(i32::from_le_bytes)
+            .and_then(|s| usize::try_from(s).ok())
+            .ok_or_else(broken)?;
+        let end = size_at + 4 + size;
+        if end > bytes.len() {
+            return Err(broken());
+        }
+        attributes.push((at, end));
+        at = end;
+    }
+    let name = |&(start, _): &(usize, usize)| {
+        let n = &bytes[start..];
+        n[..n.iter().position(|&b| b == 0).unwrap_or(0)].to_vec()
+    };
+    attributes.sort_by_key(name);
+    let sorted: Vec<u8> = attributes
+        .iter()
+        .flat_map(|&(start, end)| bytes[start..end].iter().copied())
+        .collect();
+    bytes[8..at].copy_from_slice(&sorted);
+    Ok(())
 }
 
 /// Reads an imsynth EXR file (see [`decode_exr`]).

@@ -99,6 +99,7 @@ fn parse_obj_bytes(bytes: &[u8], origin: &str) -> Result<ObjImport, ObjError> {
 /// numbers, indices out of range, or no triangles left.
 pub fn parse_obj(text: &str, origin: &str) -> Result<ObjImport, ObjError> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
+    check_line_ends(text, origin)?;
     let scan = scan(text, origin)?;
     let options = tobj::LoadOptions {
         single_index: true,
@@ -111,9 +112,36 @@ pub fn parse_obj(text: &str, origin: &str) -> Result<ObjImport, ObjError> {
     let (models, _) = tobj::load_obj_buf(&mut scan.text.as_bytes(), &options, no_materials)
         .map_err(|source| ObjError::Parse {
             file: origin.to_owned(),
+            location: scan
+                .rejected_line
+                .map_or_else(|| "whole file".to_owned(), |n| format!("line {n}")),
             source,
         })?;
     assemble(&models, scan, origin)
+}
+
+/// Refuses a carriage return that is not followed by a line feed (classic Mac OS line ends):
+/// `tobj` and the scan split lines at line feeds only, so such a file would read as one long
+/// line and fail with a misleading message. The line counts each such return as a line end.
+fn check_line_ends(text: &str, origin: &str) -> Result<(), ObjError> {
+    let bytes = text.as_bytes();
+    let Some(at) =
+        (0..bytes.len()).find(|&i| bytes[i] == b'\r' && bytes.get(i + 1) != Some(&b'\n'))
+    else {
+        return Ok(());
+    };
+    let line = 1 + bytes[..at]
+        .iter()
+        .enumerate()
+        .filter(|&(i, &b)| b == b'\n' || (b == b'\r' && bytes[i + 1] != b'\n'))
+        .count();
+    Err(invalid(
+        origin,
+        "a carriage return without a line feed ends the line (classic Mac OS line ends); \
+         convert the file to LF or CRLF line ends"
+            .into(),
+        format!("line {line}"),
+    ))
 }
 
 /// An [`ObjError::InvalidData`].
@@ -142,6 +170,8 @@ struct Scan {
     faces: Vec<FaceLine>,
     material_names: Vec<String>,
     warnings: Vec<String>,
+    /// The first line `tobj` will reject (1-based), if the scan found one.
+    rejected_line: Option<usize>,
 }
 
 /// The element kinds a face index refers to, in `v/vt/vn` order.
@@ -157,6 +187,7 @@ fn scan(text: &str, file: &str) -> Result<Scan, ObjError> {
         faces: Vec::new(),
         material_names: Vec::new(),
         warnings: Vec::new(),
+        rejected_line: None,
     };
     let mut material = "";
     let mut polylines = 0_usize;
@@ -167,7 +198,10 @@ fn scan(text: &str, file: &str) -> Result<Scan, ObjError> {
         if checking {
             match check_line(line, number, &mut counts, &mut material, &mut out) {
                 Ok(Accepted::Yes) => {}
-                Ok(Accepted::NotByTobj) => checking = false,
+                Ok(Accepted::NotByTobj) => {
+                    checking = false;
+                    out.rejected_line = Some(number);
+                }
                 Err(what) => return Err(invalid(file, what, format!("line {number}"))),
             }
         }
@@ -828,9 +862,26 @@ mod tests {
             }
         ));
         assert!(
-            parse_error.to_string().starts_with("test.obj: "),
+            parse_error
+                .to_string()
+                .starts_with("test.obj: line 1: OBJ parse error"),
             "{parse_error}"
         );
+        let later =
+            parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nvn 1 x 0\n").expect_err("a bad normal");
+        assert!(
+            later.to_string().starts_with("test.obj: line 5: "),
+            "{later}"
+        );
+        // Carriage returns alone as line ends are named as such, with their line.
+        for (text, line) in [
+            ("v 0 0 0\rv 1 0 0\rv 0 1 0\rf 1 2 3\r", 1),
+            ("v 0 0 0\r\nv 1 0 0\r\nv 0 1 0\rf 1 2 3\r", 3),
+        ] {
+            let (what, location) = invalid_data(parse(text));
+            assert!(what.contains("carriage return"), "{what}");
+            assert_eq!(location, format!("line {line}"));
+        }
         let missing = PathBuf::from("/nonexistent/imsynth/none.obj");
         let io = load_obj(&missing).expect_err("no such file");
         assert!(

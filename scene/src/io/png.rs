@@ -16,7 +16,7 @@ use imsynth_kernel::scene::Texture;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
-use crate::io::atomic_write::write_atomically;
+use crate::io::atomic_write::write_bytes_atomically;
 
 /// sRGB encoding of a linear value in [0, 1] (IEC 61966-2-1):
 /// `12.92 c` below 0.0031308, else `1.055 c^(1/2.4) - 0.055`.
@@ -133,9 +133,19 @@ pub fn preview_rgba8(framebuffer: &Framebuffer) -> Vec<u8> {
 /// to `path` atomically.
 ///
 /// # Errors
-/// [`ImageIoError::Encode`] for an empty or inconsistent framebuffer or an encoder failure,
-/// [`ImageIoError::File`] when the file cannot be written (nothing is left behind then).
+/// As [`encode_png`], or [`ImageIoError::File`] when the file cannot be written (nothing is
+/// left behind then).
 pub fn write_png(path: &Path, framebuffer: &Framebuffer) -> Result<(), ImageIoError> {
+    let bytes = encode_png(path, framebuffer)?;
+    Ok(write_bytes_atomically(path, &bytes)?)
+}
+
+/// The bytes of the PNG preview of `framebuffer` (see [`write_png`]); `path` names the file
+/// in errors.
+///
+/// # Errors
+/// [`ImageIoError::Encode`] for an empty or inconsistent framebuffer or an encoder failure.
+pub fn encode_png(path: &Path, framebuffer: &Framebuffer) -> Result<Vec<u8>, ImageIoError> {
     let (w, h) = (framebuffer.width, framebuffer.height);
     let encode = |reason: String| ImageIoError::Encode {
         path: path.to_path_buf(),
@@ -147,15 +157,12 @@ pub fn write_png(path: &Path, framebuffer: &Framebuffer) -> Result<(), ImageIoEr
             framebuffer.color.len()
         )));
     }
-    let bytes = preview_rgba8(framebuffer);
-    write_atomically(path, |writer| {
-        PngEncoder::new(writer)
-            .write_image(&bytes, w, h, ExtendedColorType::Rgba8)
-            .map_err(|e| match e {
-                ImageError::IoError(source) => FileError::on("write", path)(source).into(),
-                other => encode(other.to_string()),
-            })
-    })
+    let rgba = preview_rgba8(framebuffer);
+    let mut bytes = Vec::new();
+    PngEncoder::new(&mut bytes)
+        .write_image(&rgba, w, h, ExtendedColorType::Rgba8)
+        .map_err(|e| encode(e.to_string()))?;
+    Ok(bytes)
 }
 
 #[cfg(test)]

@@ -18,7 +18,7 @@ use crate::run::{check_validation, gpu_context, Progress};
 use imsynth_scene::format::load_spec;
 use imsynth_scene::io::obj::{load_obj, parse_obj};
 use imsynth_scene::io::obj_deform::deform_obj_text;
-use imsynth_scene::{Error, FileError};
+use imsynth_scene::{Error, FileError, ObjError};
 
 /// Device name printed for the CPU reference.
 pub const CPU_DEFORM_DEVICE: &str = "CPU reference (imsynth-kernel deform, f64)";
@@ -99,8 +99,21 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     if let Some(ctx) = &ctx {
         check_validation(ctx, &progress)?;
     }
-    parse_obj(&out_text, &args.out.display().to_string())
-        .map_err(|e| Error::Internal(format!("the deformed OBJ does not parse back: {e}")))?;
+    // The input parsed and every deformed point is finite, with the input's faces and
+    // indices: the one data fault left is a deformation that collapses every face (bad
+    // input, 65); any other failure to read our own output back is a bug.
+    parse_obj(&out_text, &args.out.display().to_string()).map_err(|e| match e {
+        ObjError::InvalidData { .. } => Error::Obj(ObjError::InvalidData {
+            file: args.input.display().to_string(),
+            what: format!(
+                "the deformation at frame {} collapses every face (no triangle keeps three \
+                 distinct vertices)",
+                args.frame
+            ),
+            location: "whole file".into(),
+        }),
+        other => Error::Internal(format!("the deformed OBJ does not parse back: {other}")),
+    })?;
     if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
     }

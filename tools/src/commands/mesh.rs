@@ -7,8 +7,8 @@ use std::path::Path;
 
 use imsynth_scene::format::{parse_scene, Overrides};
 use imsynth_scene::io::obj::write_obj;
-use imsynth_scene::Error;
 use imsynth_scene::ObjError;
+use imsynth_scene::{Error, FileError};
 
 /// Name used for the command line in error messages.
 const ORIGIN: &str = "<command line>";
@@ -61,6 +61,9 @@ pub fn mesh(kind: &str, params: &[String], out: &Path, base_dir: &Path) -> Resul
         .first()
         .ok_or_else(|| Error::Internal("the object was not built".into()))?;
     let mesh = object.mesh.transformed(object.transform);
+    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+    }
     write_obj(&mesh, out).map_err(|e| match e {
         ObjError::Io(f) => Error::File(f),
         other => Error::Internal(other.to_string()),

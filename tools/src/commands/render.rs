@@ -8,8 +8,9 @@ use std::time::Instant;
 
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_scene::format::{default_scene, load_scene, Overrides};
-use imsynth_scene::io::exr::{write_exr, ExrMetadata};
-use imsynth_scene::io::png::write_png;
+use imsynth_scene::io::atomic_write::FileSet;
+use imsynth_scene::io::exr::{encode_exr, ExrMetadata};
+use imsynth_scene::io::png::encode_png;
 use imsynth_scene::render::{Backend, Renderer, Renderers};
 use imsynth_scene::{Error, FileError};
 
@@ -159,7 +160,10 @@ pub fn frame_path(out: &Path, frame: u32) -> PathBuf {
     out.with_file_name(format!("{stem}_{frame:04}.{ext}"))
 }
 
-/// Writes the EXR and, when asked, the PNG beside it (creating the folder); returns the paths.
+/// Writes the EXR and, when asked, the PNG beside it (creating the folder) as one set: both are
+/// complete in their temporary files before either replaces an old one (so a failed PNG
+/// leaves the old EXR, and of concurrent runs to one `--out` the last to finish wins both);
+/// returns the paths.
 fn write_outputs(
     out: &Path,
     png: bool,
@@ -169,13 +173,15 @@ fn write_outputs(
     if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
     }
-    write_exr(out, framebuffer, meta)?;
+    let mut set = FileSet::new();
+    set.write_bytes(out, &encode_exr(out, framebuffer, meta)?)?;
     let mut written = vec![out.to_path_buf()];
     if png {
         let png: PathBuf = out.with_extension("png");
-        write_png(&png, framebuffer)?;
+        set.write_bytes(&png, &encode_png(&png, framebuffer)?)?;
         written.push(png);
     }
+    set.commit()?;
     Ok(written)
 }
 

@@ -13,6 +13,7 @@ use serde::Deserialize;
 
 use super::super::check::{check_params, invalid, Invalid};
 use super::super::file::AxisName;
+use super::super::fixed;
 use super::super::locate::FieldPath;
 use super::functions::FunctionEntry;
 use super::lattices::{cylindrical_grid, lattice, MoveEntry};
@@ -118,35 +119,47 @@ pub struct DeformEntry {
     /// Pinch region end.
     pub zmax: Option<ParamEntry>,
     /// Drag: the point `A`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub a: Option<[ParamEntry; 3]>,
     /// Drag: its destination `A'`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub target: Option<[ParamEntry; 3]>,
     /// Drag: radius `R`; cylindrical FFD: radius of the cylinder.
     pub radius: Option<ParamEntry>,
     /// Drag: uniform (default) or convergent.
     pub falloff: Option<FalloffName>,
     /// Drag, convergent: `[u, v]` (default `[1, 1]`).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub exponents: Option<[ParamEntry; 2]>,
     /// Lattice origin `P0`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub origin: Option<[f64; 3]>,
     /// Lattice edge `S` (FFD: the whole edge; cylindrical: one radial step).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub s: Option<[f64; 3]>,
     /// Lattice edge `T`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub t: Option<[f64; 3]>,
     /// Lattice edge `U`.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub u: Option<[f64; 3]>,
     /// FFD: axis-aligned box corner (instead of `origin`, `s`, `t`, `u`).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub min: Option<[f64; 3]>,
     /// FFD: the opposite corner.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub max: Option<[f64; 3]>,
     /// Cylindrical FFD: centre of the base (instead of `origin`, `s`, `t`, `u`).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub base: Option<[f64; 3]>,
     /// Cylindrical FFD: direction of the cylinder's axis (with `base`; default +z).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub up: Option<[f64; 3]>,
     /// Cylindrical FFD: height of the cylinder (with `base`).
     pub height: Option<f64>,
     /// `[l, m, n]`: FFD divisions (Bernstein degrees); cylindrical: radial layers, angular
     /// points, height layers.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub divisions: Option<[usize; 3]>,
     /// Control points moved.
     #[serde(default)]

@@ -13,6 +13,7 @@ use serde::de::{self, Deserializer, MapAccess, Visitor};
 use serde::Deserialize;
 
 use super::super::check::{check_params, invalid, Invalid};
+use super::super::fixed;
 use super::super::locate::FieldPath;
 use super::params::{Names, ParamEntry, ParamVisitor};
 
@@ -142,8 +143,10 @@ pub struct FunctionTable {
     /// B-spline: control values.
     pub values: Option<Vec<ParamEntry>>,
     /// B-spline: `[min, max]` the curve's range is mapped onto (thesis A.3).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub ordinates: Option<[ParamEntry; 2]>,
     /// `[min, max]` over which `tau` runs from 0 to 1 (none: `tau = x`).
+    #[serde(default, deserialize_with = "fixed::option")]
     pub domain: Option<[ParamEntry; 2]>,
     /// Outside the domain (default `clamp`).
     pub extension: Option<ExtensionName>,

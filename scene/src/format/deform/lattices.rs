@@ -1,12 +1,15 @@
 //! The lattices of free-form deformations (course V.4) and cylindrical FFDs (course V.5):
 //! their frame, divisions and the control points `moves` displaces.
 
+use std::collections::HashMap;
+
 use glam::DVec3;
 use imsynth_kernel::deform::cylindrical::CylindricalFfd;
 use imsynth_kernel::deform::ffd::{Ffd, Parallelepiped};
 use serde::Deserialize;
 
 use super::super::check::{dvec3, invalid, Invalid};
+use super::super::fixed;
 use super::super::locate::FieldPath;
 use super::entries::DeformEntry;
 use super::params::ParamEntry;
@@ -22,10 +25,13 @@ pub const MAX_LATTICE_POINTS: usize = 64;
 #[serde(deny_unknown_fields)]
 pub struct MoveEntry {
     /// `[i, j, k]`.
+    #[serde(deserialize_with = "fixed::array")]
     pub index: [usize; 3],
     /// New position.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub to: Option<[f64; 3]>,
     /// Displacement.
+    #[serde(default, deserialize_with = "fixed::option")]
     pub by: Option<[f64; 3]>,
 }
 
@@ -72,8 +78,19 @@ fn apply_moves(
     mut get: impl FnMut([usize; 3]) -> Option<DVec3>,
     mut set: impl FnMut([usize; 3], DVec3) -> bool,
 ) -> Result<(), Invalid> {
+    let mut moved: HashMap<[usize; 3], usize> = HashMap::new();
     for (n, m) in e.moves.iter().enumerate() {
         let at = path.key("moves").index(n);
+        if let Some(first) = moved.insert(m.index, n) {
+            return invalid(
+                &at.key("index"),
+                format!(
+                    "{:?} is moved already by {}: each control point is moved at most once",
+                    m.index,
+                    path.key("moves").index(first)
+                ),
+            );
+        }
         let Some(current) = get(m.index) else {
             return invalid(
                 &at.key("index"),
