@@ -1,11 +1,21 @@
 //! Shared helpers for the cross-crate tests: a GPU context with validation on that fails loudly
-//! when no Vulkan device exists, and the zero-validation-messages assertion.
+//! when no Vulkan device exists, the zero-validation-messages assertion, and comparisons that
+//! cannot be fooled by NaN ([`max_abs_diff`], [`assert_framebuffer_finite`]).
+
+use std::time::Duration;
 
 use imsynth_vk::{Context, ContextOptions, Validation};
 
+/// Fence-wait limit of test contexts when `IMSYNTH_TIMEOUT_S` is unset. The library's default
+/// (60 s) is meant for renders; in tests the first dispatch of each pipeline also pays for
+/// lavapipe's shader compilation (LLVM runs at the first dispatch, not at pipeline creation),
+/// which on a cold Mesa shader cache took over 60 s for one submit of the deformation tests
+/// (issue 19, item 10). The limit stays finite, so a hang still fails.
+pub const TEST_TIMEOUT: Duration = Duration::from_secs(600);
+
 /// Creates a context with `validation` (never `Off`: tests always validate). Honours
-/// `IMSYNTH_DEVICE`. Panics with the reason when no device is usable: a GPU test must never
-/// pass quietly without one.
+/// `IMSYNTH_DEVICE` and `IMSYNTH_TIMEOUT_S` (default [`TEST_TIMEOUT`]). Panics with the reason
+/// when no device is usable: a GPU test must never pass quietly without one.
 #[must_use]
 pub fn gpu_context_with(validation: Validation) -> Context {
     assert_ne!(
@@ -13,12 +23,17 @@ pub fn gpu_context_with(validation: Validation) -> Context {
         Validation::Off,
         "tests always run with validation"
     );
+    let from_env =
+        ContextOptions::from_env().unwrap_or_else(|e| panic!("bad GPU test environment: {e}"));
+    let timeout = if std::env::var_os("IMSYNTH_TIMEOUT_S").is_some() {
+        from_env.timeout
+    } else {
+        TEST_TIMEOUT
+    };
     let options = ContextOptions {
         validation,
-        device: std::env::var("IMSYNTH_DEVICE")
-            .ok()
-            .filter(|s| !s.is_empty()),
-        ..ContextOptions::default()
+        device: from_env.device,
+        timeout,
     };
     match Context::new(&options) {
         Ok(ctx) => ctx,
@@ -141,6 +156,103 @@ pub fn scene_with(
     }
 }
 
+/// Two values that a comparison cannot order: a NaN on either side, or a NaN difference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NanInComparison {
+    /// Position of the pair in the compared sequences.
+    pub index: usize,
+    /// The first sequence's value.
+    pub a: f32,
+    /// The second sequence's value.
+    pub b: f32,
+}
+
+impl std::fmt::Display for NanInComparison {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "NaN in a comparison at index {}: {} against {}",
+            self.index, self.a, self.b
+        )
+    }
+}
+
+impl std::error::Error for NanInComparison {}
+
+/// The largest `|a[i] - b[i]|` over two sequences of equal length (panics otherwise), where
+/// equal values differ by 0 (so `+inf` against `+inf` is no difference), and an error at the
+/// first pair holding a NaN or whose difference is NaN (`+inf` against `-inf` is `inf`).
+///
+/// This replaces `fold(0.0, f32::max)`: `f32::max` returns its other argument when one is NaN,
+/// so a NaN pixel vanished from the maximum and the GPU == CPU test it guarded passed (issue
+/// 19). An empty pair of sequences gives 0.
+///
+/// # Errors
+/// [`NanInComparison`] naming the first pair that cannot be compared.
+pub fn max_abs_diff(
+    a: impl IntoIterator<Item = f32>,
+    b: impl IntoIterator<Item = f32>,
+) -> Result<f32, NanInComparison> {
+    let mut a = a.into_iter();
+    let mut b = b.into_iter();
+    let mut worst = 0.0_f32;
+    let mut index = 0;
+    loop {
+        match (a.next(), b.next()) {
+            (None, None) => return Ok(worst),
+            (Some(x), Some(y)) => {
+                let d = if x == y { 0.0 } else { (x - y).abs() };
+                if d.is_nan() {
+                    return Err(NanInComparison { index, a: x, b: y });
+                }
+                if d > worst {
+                    worst = d;
+                }
+            }
+            _ => panic!("max_abs_diff: the sequences differ in length (index {index})"),
+        }
+        index += 1;
+    }
+}
+
+/// Asserts every channel of `fb` holds a value a renderer may write: colour and normal finite
+/// everywhere, depth finite where a primitive is visible and `+inf` where none is (DESIGN §7).
+/// Depth may be negative: a parallel camera's view box (ViewBox::cube) reaches behind the
+/// view-space origin.
+pub fn assert_framebuffer_finite(what: &str, fb: &Framebuffer) {
+    assert_eq!(
+        fb.len(),
+        fb.width as usize * fb.height as usize,
+        "{what}: size"
+    );
+    for i in 0..fb.len() {
+        assert!(
+            fb.color[i].iter().all(|c| c.is_finite()),
+            "{what}: pixel {i} colour {:?} is not finite",
+            fb.color[i]
+        );
+        assert!(
+            fb.normal[i].iter().all(|c| c.is_finite()),
+            "{what}: pixel {i} normal {:?} is not finite",
+            fb.normal[i]
+        );
+        let z = fb.depth[i];
+        if fb.prim[i] == 0 {
+            assert_eq!(
+                z,
+                f32::INFINITY,
+                "{what}: pixel {i} shows nothing at depth {z}"
+            );
+        } else {
+            assert!(
+                z.is_finite(),
+                "{what}: pixel {i} shows primitive {} at depth {z}",
+                fb.prim[i]
+            );
+        }
+    }
+}
+
 /// Largest colour difference allowed between the GPU and the CPU reference (float rounding in
 /// shading: `pow`, `sqrt`, `normalize` differ by a few ulps between LLVM and Rust).
 pub const COLOR_TOLERANCE: f32 = 2e-5;
@@ -149,6 +261,8 @@ pub const COLOR_TOLERANCE: f32 = 2e-5;
 /// within [`COLOR_TOLERANCE`] (relative for depth).
 pub fn assert_framebuffers_match(gpu: &Framebuffer, cpu: &Framebuffer) {
     assert_eq!((gpu.width, gpu.height), (cpu.width, cpu.height));
+    assert_framebuffer_finite("GPU", gpu);
+    assert_framebuffer_finite("CPU", cpu);
     let prim_diff = gpu
         .prim
         .iter()
@@ -177,5 +291,48 @@ pub fn assert_framebuffers_match(gpu: &Framebuffer, cpu: &Framebuffer) {
                 "pixel {i} normal {c}: gpu {g} cpu {r}"
             );
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn max_abs_diff_never_hides_a_nan() {
+        assert_eq!(max_abs_diff([1.0, 2.0, 3.0], [1.5, 2.0, 0.0]), Ok(3.0));
+        assert_eq!(max_abs_diff([], []), Ok(0.0));
+        // The pattern it replaces loses the NaN: f32::max(NaN, x) = x.
+        assert_eq!([0.5_f32, f32::NAN].into_iter().fold(0.0, f32::max), 0.5);
+        for (a, b, index) in [
+            ([0.0, f32::NAN], [0.0, 1.0], 1),
+            ([f32::NAN, 0.0], [f32::NAN, 0.0], 0),
+            ([0.0, f32::INFINITY], [0.0, f32::NEG_INFINITY], 2),
+        ] {
+            match max_abs_diff(a, b) {
+                Err(e) => assert_eq!(e.index, index, "{e}"),
+                Ok(d) if index == 2 => assert_eq!(d, f32::INFINITY),
+                Ok(d) => panic!("{a:?} against {b:?} gave {d}"),
+            }
+        }
+        assert_eq!(
+            max_abs_diff([f32::INFINITY, 1.0], [f32::INFINITY, 1.0]),
+            Ok(0.0),
+            "equal infinities (background depth) do not differ"
+        );
+    }
+
+    #[test]
+    #[should_panic(expected = "differ in length")]
+    fn max_abs_diff_refuses_sequences_of_different_lengths() {
+        let _ = max_abs_diff([1.0], [1.0, 2.0]);
+    }
+
+    #[test]
+    #[should_panic(expected = "colour [NaN")]
+    fn a_nan_colour_fails_the_finite_check() {
+        let mut fb = Framebuffer::new(2, 1, [0.0; 4]);
+        fb.color[1][0] = f32::NAN;
+        assert_framebuffer_finite("test", &fb);
     }
 }

@@ -18,7 +18,7 @@ use imsynth_kernel::deform::{
     Stack, Step,
 };
 use imsynth_kernel::mesh::{cylinder, subdivided_cube, Mesh};
-use imsynth_tests::{assert_no_validation_messages, gpu_context, gpu_context_with};
+use imsynth_tests::{assert_no_validation_messages, gpu_context, gpu_context_with, max_abs_diff};
 use imsynth_vk::deform::{
     deform_mesh_gpu, DeformInputs, DeformStage, DeformTarget, GpuDeformError,
 };
@@ -515,7 +515,8 @@ fn gpu_deform_mesh_matches_the_f64_reference() {
         // well conditioned.
         for (i, (g, c)) in gpu.positions.iter().zip(&cpu.positions).enumerate() {
             assert!(
-                (*g - *c).abs().max_element() <= 2e-5 * c.abs().max_element().max(1.0),
+                max_abs_diff(g.to_array(), c.to_array())
+                    .is_ok_and(|d| d <= 2e-5 * c.abs().max_element().max(1.0)),
                 "t = {time}, vertex {i}: {g} vs {c}"
             );
         }

@@ -10,7 +10,10 @@ use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::shade::ShadingMode;
-use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
+use imsynth_tests::{
+    assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
+    perspective_camera, scene_with,
+};
 use imsynth_vk::deform::DeformStage;
 use imsynth_vk::zbuffer::ZBuffer;
 
@@ -81,15 +84,18 @@ fn scene_of(meshes: Vec<Mesh>) -> Scene {
 /// Share of pixels whose object id differs, and the largest and mean colour difference over
 /// the pixels where both show the same triangle.
 fn compare(a: &Framebuffer, b: &Framebuffer) -> (f64, f32, f64) {
+    assert_framebuffer_finite("first", a);
+    assert_framebuffer_finite("second", b);
     let n = a.id.len();
     let id_diff = a.id.iter().zip(&b.id).filter(|(x, y)| x != y).count();
     let (mut max, mut sum, mut count) = (0.0_f32, 0.0_f64, 0_usize);
     for i in 0..n {
         if a.prim[i] == b.prim[i] && a.prim[i] != 0 {
+            let d = max_abs_diff(a.color[i][..3].to_vec(), b.color[i][..3].to_vec())
+                .unwrap_or_else(|e| panic!("pixel {i} colour: {e}"));
+            max = max.max(d);
             for c in 0..3 {
-                let d = (a.color[i][c] - b.color[i][c]).abs();
-                max = max.max(d);
-                sum += f64::from(d);
+                sum += f64::from((a.color[i][c] - b.color[i][c]).abs());
             }
             count += 3;
         }

@@ -23,7 +23,8 @@ use imsynth_kernel::raytrace::{
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::shade::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{
-    assert_no_validation_messages, gpu_context, perspective_camera, triangle_soup,
+    assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
+    perspective_camera, triangle_soup,
 };
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
@@ -282,6 +283,8 @@ fn assert_gpu_equals_cpu(
     let ts = raytrace::prepare(scene, options).expect("prepare");
     let gpu = tracer.render_prepared(&ts).expect("GPU render").framebuffer;
     let cpu = ts.render();
+    assert_framebuffer_finite(&format!("{name} GPU"), &gpu);
+    assert_framebuffer_finite(&format!("{name} CPU"), &cpu);
     let n = cpu.len();
     let mut outliers = 0;
     let (mut max_diff, mut prim_diff) = (0.0_f32, 0);
@@ -298,9 +301,8 @@ fn assert_gpu_equals_cpu(
             continue;
         }
         assert_eq!(gpu.id[i], cpu.id[i], "{name}: pixel {i} id");
-        let diff = (0..4)
-            .map(|c| (gpu.color[i][c] - cpu.color[i][c]).abs())
-            .fold(0.0, f32::max);
+        let diff = max_abs_diff(gpu.color[i], cpu.color[i])
+            .unwrap_or_else(|e| panic!("{name}: pixel {i} colour: {e}"));
         let ddepth = (gpu.depth[i] - cpu.depth[i]).abs();
         assert!(
             gpu.depth[i] == cpu.depth[i] || ddepth <= 1e-5 * cpu.depth[i].abs().max(1.0),
@@ -391,6 +393,8 @@ fn primary_visibility_agrees_with_the_zbuffer() {
         let ts = raytrace::prepare(&s, &local).expect("prepare");
         let rt = tracer.render_prepared(&ts).expect("ray trace").framebuffer;
         let zb = zbuffer.render(&s).expect("z-buffer").framebuffer;
+        assert_framebuffer_finite(&format!("{name} ray tracer"), &rt);
+        assert_framebuffer_finite(&format!("{name} z-buffer"), &zb);
         let n = rt.len();
         let mut disagree = 0;
         for i in 0..n {
@@ -400,9 +404,8 @@ fn primary_visibility_agrees_with_the_zbuffer() {
                     && m(rt.prim[i]).reflectivity == 0.0
                     && m(rt.prim[i]).transparency == 0.0
                 {
-                    let diff = (0..3)
-                        .map(|c| (rt.color[i][c] - zb.color[i][c]).abs())
-                        .fold(0.0, f32::max);
+                    let diff = max_abs_diff(rt.color[i][..3].to_vec(), zb.color[i][..3].to_vec())
+                        .unwrap_or_else(|e| panic!("{name}: pixel {i} colour: {e}"));
                     assert!(
                         diff <= 2e-3,
                         "{name}: pixel {i} colour differs from the z-buffer by {diff}"
