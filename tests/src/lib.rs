@@ -2,6 +2,8 @@
 //! when no Vulkan device exists, the zero-validation-messages assertion, and comparisons that
 //! cannot be fooled by NaN ([`max_abs_diff`], [`assert_framebuffer_finite`]).
 
+pub mod fill_rule;
+
 use std::time::Duration;
 
 use imsynth_vk::{Context, ContextOptions, Validation};
