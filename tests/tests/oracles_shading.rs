@@ -33,7 +33,10 @@ use imsynth_vk::Context;
 fn renders(ctx: &Context, scene: &Scene) -> Vec<(&'static str, Framebuffer)> {
     let options = TraceOptions::default();
     let out = vec![
-        ("z-buffer CPU", zbuffer::render(scene).expect("CPU z-buffer")),
+        (
+            "z-buffer CPU",
+            zbuffer::render(scene).expect("CPU z-buffer"),
+        ),
         (
             "z-buffer GPU",
             ZBuffer::new(ctx)
@@ -198,12 +201,8 @@ impl Lamp {
                 if (cos_a - cutoff.cos()).abs() < 1e-4 {
                     return Err(());
                 }
-                (cos_a >= cutoff.cos()).then(|| {
-                    (
-                        ip * distance_att(position, att) * cos_a.powf(exponent),
-                        l,
-                    )
-                })
+                (cos_a >= cutoff.cos())
+                    .then(|| (ip * distance_att(position, att) * cos_a.powf(exponent), l))
             }
         })
     }
@@ -251,11 +250,17 @@ fn a_lit_plane_shows_the_course_model_evaluated_in_closed_form() {
             ..Material::default()
         }],
         textures: Vec::new(),
-        objects: vec![object("plane", plane(8.0), DMat4::IDENTITY, ShadingMode::Phong)],
+        objects: vec![object(
+            "plane",
+            plane(8.0),
+            DMat4::IDENTITY,
+            ShadingMode::Phong,
+        )],
         cull_backfaces: false,
     };
     let n = DVec3::Y;
-    let expected = |p: DVec3| -> Option<DVec3> {
+    // The colour and its specular part.
+    let expected = |p: DVec3| -> Option<(DVec3, DVec3)> {
         let (mut diffuse, mut specular) = (ia * ka, DVec3::ZERO);
         for lamp in lamps {
             let Some((ip, l)) = lamp.at(p).ok()? else {
@@ -270,9 +275,10 @@ fn a_lit_plane_shows_the_course_model_evaluated_in_closed_form() {
             diffuse += ip * kd * cos_theta;
             specular += ip * ks * r.dot(v).max(0.0).powf(shininess);
         }
-        Some(color * diffuse + specular)
+        Some((color * diffuse + specular, specular))
     };
     let ctx = gpu_context();
+    let mut wrong = Vec::new();
     for mode in [ShadingMode::Phong, ShadingMode::Gouraud] {
         // Gouraud interpolates vertex colours: only Phong shading is the closed form at every
         // pixel; Gouraud must differ from it where the highlight is (a check that the test
@@ -283,27 +289,28 @@ fn a_lit_plane_shows_the_course_model_evaluated_in_closed_form() {
             for i in 0..fb.len() {
                 assert_eq!(fb.id[i], 1, "{name}: pixel {i} shows the plane");
                 let p = plane_point(&scene, i);
-                let Some(want) = expected(p) else { continue };
+                let Some((want, specular)) = expected(p) else {
+                    continue;
+                };
                 let d = max_abs_diff(fb.color[i][..3].to_vec(), want.as_vec3().to_array())
                     .unwrap_or_else(|e| panic!("{name}: pixel {i}: {e}"));
                 worst = worst.max(d);
                 checked += 1;
-                if want.x > 0.9 {
+                if specular.x > 0.1 {
                     highlight += 1;
                 }
             }
             eprintln!("{name} {mode:?}: {checked} pixels, largest difference {worst:e}");
             assert!(checked > 4000 && highlight > 20, "{checked} {highlight}");
-            if mode == ShadingMode::Phong {
-                assert!(
-                    worst <= 1e-4,
-                    "{name}: differs from the closed form by {worst}"
-                );
-            } else {
-                assert!(worst > 1e-2, "{name}: Gouraud equals Phong ({worst})");
+            if mode == ShadingMode::Phong && worst > 1e-5 {
+                wrong.push(format!("{name}: differs from the closed form by {worst}"));
+            }
+            if mode == ShadingMode::Gouraud && worst <= 1e-2 {
+                wrong.push(format!("{name}: Gouraud equals Phong ({worst})"));
             }
         }
     }
+    assert!(wrong.is_empty(), "{}", wrong.join("\n"));
     assert_no_validation_messages(&ctx);
 }
 
@@ -518,21 +525,28 @@ fn doubling_every_light_doubles_the_non_ambient_part() {
     let ctx = gpu_context();
     let [a, b, c] = [&one, &two, &none].map(|s| renders(&ctx, s));
     for ((name, a), ((_, b), (_, c))) in a.iter().zip(b.iter().zip(&c)) {
-        assert_eq!((&a.prim, &a.prim), (&b.prim, &c.prim), "{name}: same geometry");
+        assert_eq!(
+            (&a.prim, &a.prim),
+            (&b.prim, &c.prim),
+            "{name}: same geometry"
+        );
         let (mut worst, mut lit) = (0.0_f32, 0);
         for i in 0..a.len() {
             let direct: Vec<f32> = (0..3).map(|k| a.color[i][k] - c.color[i][k]).collect();
             let doubled: Vec<f32> = (0..3).map(|k| b.color[i][k] - c.color[i][k]).collect();
             let twice: Vec<f32> = direct.iter().map(|d| 2.0 * d).collect();
-            let d = max_abs_diff(doubled, twice)
-                .unwrap_or_else(|e| panic!("{name}: pixel {i}: {e}"));
+            let d =
+                max_abs_diff(doubled, twice).unwrap_or_else(|e| panic!("{name}: pixel {i}: {e}"));
             worst = worst.max(d);
             if direct.iter().any(|&d| d > 0.05) {
                 lit += 1;
             }
         }
         eprintln!("{name}: {lit} lit pixels, largest deviation {worst:e}");
-        assert!(lit > a.len() / 3, "{name}: the lights matter on {lit} pixels");
+        assert!(
+            lit > a.len() / 3,
+            "{name}: the lights matter on {lit} pixels"
+        );
         assert!(
             worst <= 1e-5,
             "{name}: doubling the lights is off by {worst}"
@@ -580,8 +594,9 @@ fn rotating_objects_lights_and_camera_together_leaves_the_image_unchanged() {
         // neighbouring triangle; compare away from changes of triangle.
         let interior = |fb: &Framebuffer, i: usize| {
             let (x, y) = (i % w, i / w);
-            (y.saturating_sub(1)..(y + 2).min(h))
-                .all(|yy| (x.saturating_sub(1)..(x + 2).min(w)).all(|xx| fb.id[yy * w + xx] == fb.id[i]))
+            (y.saturating_sub(1)..(y + 2).min(h)).all(|yy| {
+                (x.saturating_sub(1)..(x + 2).min(w)).all(|xx| fb.id[yy * w + xx] == fb.id[i])
+            })
         };
         let id_diff = (0..n).filter(|&i| a.id[i] != b.id[i]).count();
         let (mut compared, mut off) = (0, 0);
@@ -600,7 +615,10 @@ fn rotating_objects_lights_and_camera_together_leaves_the_image_unchanged() {
              colours differ by more than 1e-3, largest {worst:e}"
         );
         assert!(id_diff * 200 <= n, "{name}: ids differ on {id_diff} pixels");
-        assert!(compared * 10 >= n * 7, "{name}: only {compared} pixels compared");
+        assert!(
+            compared * 10 >= n * 7,
+            "{name}: only {compared} pixels compared"
+        );
         // Shadow and cone edges and the mirror's and glass's secondary rays may flip on a
         // few pixels.
         assert!(off * 200 <= compared, "{name}: {off} colours differ");
