@@ -2,6 +2,7 @@
 //! when no Vulkan device exists, the zero-validation-messages assertion, and comparisons that
 //! cannot be fooled by NaN ([`max_abs_diff`], [`assert_framebuffer_finite`]).
 
+pub mod brute_force;
 pub mod fill_rule;
 
 use std::time::Duration;
@@ -217,6 +218,19 @@ pub fn max_abs_diff(
     }
 }
 
+/// The largest of `values`, NaN when any is NaN (`f32::max` and `fold(0.0, f32::max)` would
+/// drop it), `-inf` for none.
+#[must_use]
+pub fn max_or_nan(values: impl IntoIterator<Item = f32>) -> f32 {
+    values.into_iter().fold(f32::NEG_INFINITY, |m, v| {
+        if v.is_nan() || m.is_nan() {
+            f32::NAN
+        } else {
+            m.max(v)
+        }
+    })
+}
+
 /// Asserts every channel of `fb` holds a value a renderer may write: colour and normal finite
 /// everywhere, depth finite where a primitive is visible and `+inf` where none is (DESIGN §7).
 /// Depth may be negative: a parallel camera's view box (ViewBox::cube) reaches behind the
@@ -322,6 +336,14 @@ mod tests {
             Ok(0.0),
             "equal infinities (background depth) do not differ"
         );
+    }
+
+    #[test]
+    fn max_or_nan_keeps_the_nan() {
+        assert_eq!(max_or_nan([1.0, 3.0, 2.0]), 3.0);
+        assert_eq!(max_or_nan([]), f32::NEG_INFINITY);
+        assert!(max_or_nan([1.0, f32::NAN, 2.0]).is_nan());
+        assert!(max_or_nan([f32::NAN]).is_nan());
     }
 
     #[test]
