@@ -544,7 +544,8 @@ mod tests {
     use super::*;
     use proptest::prelude::*;
 
-    fn soup(n: usize, seed: u32) -> Vec<[Vec3; 3]> {
+    /// `n` small triangles in the cube `offset + 10 scale [-1, 1]^3`.
+    fn soup(n: usize, seed: u32, scale: f32, offset: Vec3) -> Vec<[Vec3; 3]> {
         let mut s = seed.max(1);
         let mut next = move || {
             s ^= s << 13;
@@ -560,6 +561,7 @@ mod tests {
                     c + Vec3::new(next(), next(), next()) * 0.3,
                     c + Vec3::new(next(), next(), next()) * 0.3,
                 ]
+                .map(|v| offset + v * scale)
             })
             .collect()
     }
@@ -596,10 +598,21 @@ mod tests {
     }
 
     proptest! {
-        #![proptest_config(ProptestConfig::with_cases(48))]
+        // A case takes about a millisecond: 512 of them, at scales from 1e-4 to 1e6 and
+        // offsets up to +-1e7 (where f32 quantizes the soup into coincident and degenerate
+        // triangles).
+        #![proptest_config(ProptestConfig::with_cases(512))]
         #[test]
-        fn every_triangle_is_in_exactly_one_leaf_inside_its_box(n in 0_usize..600, seed in 1_u32..10_000, leaf in 1_u32..=15) {
-            let tris = soup(n, seed);
+        fn every_triangle_is_in_exactly_one_leaf_inside_its_box(
+            n in 0_usize..600,
+            seed in 1_u32..10_000,
+            leaf in 1_u32..=15,
+            exponent in -4_i32..=6,
+            offset in prop::array::uniform3(-1.0e7_f32..1.0e7),
+            centred in any::<bool>(),
+        ) {
+            let offset = if centred { Vec3::ZERO } else { Vec3::from_array(offset) };
+            let tris = soup(n, seed, 10.0_f32.powi(exponent), offset);
             let bvh = build(&tris, &BvhOptions { max_leaf_size: leaf, ..BvhOptions::default() }).unwrap();
             let mut seen = check_tree(&bvh, &tris);
             seen.sort_unstable();
@@ -649,7 +662,7 @@ mod tests {
 
     #[test]
     fn sah_beats_a_single_leaf_and_counts_add_up() {
-        let tris = soup(5000, 7);
+        let tris = soup(5000, 7, 1.0, Vec3::ZERO);
         let bvh = build(&tris, &BvhOptions::default()).unwrap();
         assert!(bvh.stats.sah_cost < 5000.0 / 20.0, "{}", bvh.stats.sah_cost);
         assert_eq!(bvh.stats.nodes as usize, bvh.nodes.len());

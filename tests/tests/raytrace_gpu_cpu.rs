@@ -493,16 +493,20 @@ fn single_object_scene(mesh: Mesh, transform: DMat4) -> Scene {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A case takes under 5 ms.
+    #![proptest_config(ProptestConfig::with_cases(256))]
     /// From any interior point of a rotated, translated closed sphere, rays through every
-    /// vertex and through points on every edge hit the mesh (CPU reference).
+    /// vertex and through points on every edge hit the mesh (CPU reference), the sphere moved
+    /// up to 3e4 from the origin in any direction (where f32 rounds its vertices to 1/256 of
+    /// a unit, and an edge's midpoint falls off the edge).
     #[test]
     fn no_ray_leaks_through_a_closed_mesh_cpu(
         ax in -1.0_f64..1.0, ay in -1.0_f64..1.0, az in 0.1_f64..1.0, angle in 0.0_f64..std::f64::consts::TAU,
-        tx in -3.0_f64..3.0, ty in -3.0_f64..3.0, tz in -3.0_f64..3.0,
+        tx in -3.0_f64..3.0, ty in -3.0_f64..3.0, tz in -3.0_f64..3.0, far in 0_i32..=4,
         ox in -0.4_f32..0.4, oy in -0.4_f32..0.4, oz in -0.4_f32..0.4,
     ) {
-        let transform = DMat4::from_translation(DVec3::new(tx, ty, tz)) * DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle);
+        let t = DVec3::new(tx, ty, tz) * 10.0_f64.powi(far);
+        let transform = DMat4::from_translation(t) * DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle);
         let mesh = sphere(DVec3::ZERO, 1.0, 8, 11).expect("sphere");
         let ts = raytrace::prepare(&single_object_scene(mesh.clone(), transform), &TraceOptions::default()).expect("prepare");
         let o = transform.transform_point3(DVec3::new(f64::from(ox), f64::from(oy), f64::from(oz))).as_vec3();

@@ -396,32 +396,65 @@ mod tests {
         ]
     }
 
+    /// `v` moved to `offset + scale v`.
+    fn placed(v: Vec3, scale: f32, offset: Vec3) -> Vec3 {
+        offset + v * scale
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
-        /// Rays through random points of the shared diagonal of a quad (and its end points) hit
-        /// at least one of the two triangles, from any direction.
+        /// Rays through random points of the shared diagonal of a quad hit at least one of the
+        /// two triangles, from any direction, with the quad scaled by 1 to 1000 and moved up to
+        /// 1e4 away from the origin. The points stay 1% of the diagonal's length from its
+        /// ends: those are corners of the open quad, where a ray may rightly pass outside
+        /// once the shear is rounded.
         #[test]
-        fn rays_through_a_shared_edge_never_leak(s in 0.0_f32..=1.0, ox in -5.0_f32..5.0, oy in -5.0_f32..5.0, oz in 0.5_f32..5.0, below in any::<bool>()) {
-            let quad = two_triangle_quad();
-            let target = Vec3::new(-1.0, -1.0, 0.0).lerp(Vec3::new(1.0, 1.0, 0.0), s);
-            let o = Vec3::new(ox, oy, if below { -oz } else { oz });
+        fn rays_through_a_shared_edge_never_leak(
+            s in 0.01_f32..0.99,
+            ox in -5.0_f32..5.0, oy in -5.0_f32..5.0, oz in 0.5_f32..5.0, below in any::<bool>(),
+            exponent in 0_i32..=3,
+            offset in prop::array::uniform3(-1.0e4_f32..1.0e4),
+        ) {
+            let (scale, offset) = (10.0_f32.powi(exponent), Vec3::from_array(offset));
+            let quad: Vec<[Vec3; 3]> = two_triangle_quad()
+                .iter()
+                .map(|t| [t.v0, t.v1, t.v2].map(|v| placed(Vec3::from_array(v), scale, offset)))
+                .collect();
+            let target = quad[0][0].lerp(quad[0][2], s);
+            let o = placed(Vec3::new(ox, oy, if below { -oz } else { oz }), scale, offset);
             let r = RayPre::new(&ray(o, target - o));
             let hits = quad.iter().filter(|t| {
-                intersect_triangle(&r, Vec3::from_array(t.v0), Vec3::from_array(t.v1), Vec3::from_array(t.v2), f32::INFINITY, false).is_some()
+                intersect_triangle(&r, t[0], t[1], t[2], f32::INFINITY, false).is_some()
             }).count();
             prop_assert!(hits >= 1, "ray from {o} to {target} leaked");
         }
 
         /// A box is hit by every ray that hits a triangle inside it (the slab test is
-        /// conservative), even for triangles on the box's faces.
+        /// conservative), even for triangles on the box's faces, at scales from 1e-3 to 1e4
+        /// and offsets up to 1e5.
         #[test]
-        fn slab_test_never_misses_a_contained_triangle(ox in -4.0_f32..4.0, oy in -4.0_f32..4.0, oz in -4.0_f32..4.0, s in 0.0_f32..=1.0, w in 0.0_f32..=1.0) {
-            let (v0, v1, v2) = (Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0));
+        fn slab_test_never_misses_a_contained_triangle(
+            ox in -4.0_f32..4.0, oy in -4.0_f32..4.0, oz in -4.0_f32..4.0,
+            s in 0.0_f32..=1.0, w in 0.0_f32..=1.0,
+            exponent in -3_i32..=4,
+            offset in prop::array::uniform3(-1.0e5_f32..1.0e5),
+        ) {
+            let (scale, offset) = (10.0_f32.powi(exponent), Vec3::from_array(offset));
+            let [v0, v1, v2] = [Vec3::new(0.0, 0.0, 1.0), Vec3::new(1.0, 0.0, 1.0), Vec3::new(0.0, 1.0, 1.0)]
+                .map(|v| placed(v, scale, offset));
+            let (lo, hi) = (v0.min(v1).min(v2), v0.max(v1).max(v2));
             let target = v0 + (v1 - v0) * s * (1.0 - w) + (v2 - v0) * w;
-            let o = Vec3::new(ox, oy, oz);
-            let r = RayPre::new(&ray(o, target - o));
+            let o = placed(Vec3::new(ox, oy, oz), scale, offset);
+            let d = target - o;
+            // Known defect (issue 19 report; tests/tests/oracles_bvh.rs `Defect::GrazedFace`):
+            // with an exactly zero direction component and the origin exactly on the box's
+            // face along that axis, `0 * (1 / 1e-30)` makes that slab `[0, 0]` and the box is
+            // missed. Offsets quantize the coordinates enough to produce such rays; remove
+            // this assumption with the fix.
+            prop_assume!(!(0..3).any(|a| d[a] == 0.0 && (o[a] == lo[a] || o[a] == hi[a])));
+            let r = RayPre::new(&ray(o, d));
             if intersect_triangle(&r, v0, v1, v2, f32::INFINITY, false).is_some() {
-                prop_assert!(intersect_box(&r, [0.0, 0.0, 1.0], [1.0, 1.0, 1.0], f32::INFINITY).is_some());
+                prop_assert!(intersect_box(&r, lo.to_array(), hi.to_array(), f32::INFINITY).is_some());
             }
         }
     }
