@@ -21,7 +21,7 @@ use imsynth_kernel::mesh::sphere;
 use imsynth_kernel::raytrace::whitted::{fresnel_refract, spawn_ray};
 use imsynth_kernel::raytrace::{self, closest_hit, Ray, TraceOptions, TraceScene, NO_HIT};
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Material, ShadingMode};
+use imsynth_kernel::scene::{Material, ShadingMode};
 
 const N_GLASS: f64 = 1.5;
 

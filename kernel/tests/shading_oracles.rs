@@ -13,11 +13,12 @@
 //! Vectors are built from angles (rotations of N in a known plane), so every expected value
 //! is a cosine of a chosen angle, computed in f64.
 
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DMat4, DVec3, Vec2, Vec3};
 use imsynth_kernel::gpu_scene::layout::{GpuLight, GpuMaterial};
 use imsynth_kernel::gpu_scene::prepare::prepare;
-use imsynth_kernel::scene::{Camera, Scene};
-use imsynth_kernel::shade::{illuminate, light_term, sample_bilinear, Light, Material};
+use imsynth_kernel::mesh::Mesh;
+use imsynth_kernel::scene::{Camera, Light, Material, Object, Scene, ShadingMode};
+use imsynth_kernel::shade::{light_term, sample_bilinear, shade_surface, Viewer};
 
 /// Relative tolerance of f32 shading against f64 closed forms (`powf`, `normalize`).
 const REL: f64 = 2e-5;
@@ -261,21 +262,56 @@ fn spot_lights_follow_the_warn_factor_inside_the_cone_and_stop_at_the_cutoff() {
     );
 }
 
+/// `shade_surface` (the one shading path of both renderers) on a Phong-shaded triangle in the
+/// plane with normal `n`, with a white material: its colour is `Ka Ia` plus every light's term.
 #[test]
-fn illuminate_adds_ka_ia_to_every_lights_term() {
+fn shade_surface_adds_ka_ia_to_every_lights_term() {
     let (n, t, b) = frame();
     let l1 = rotate(n, t, 0.4);
     let l2 = rotate(n, b, 0.9);
-    let m = Material {
-        ka: 0.25,
-        ..material(0.6, 0.0, 1.0)
-    };
-    let (a, gm) = gpu(directional(l1), m.clone());
-    let (c, _) = gpu(directional(l2), m);
     let ia = Vec3::new(0.2, 0.4, 0.6);
-    let total = illuminate(ia, &[a, c], &gm, Vec3::ZERO, f(n), f(n));
+    let corners = [DVec3::ZERO, t, b].map(f);
+    let scene = Scene {
+        width: 1,
+        height: 1,
+        background: [0.0; 4],
+        camera: Camera {
+            view: DMat4::IDENTITY,
+            projection: DMat4::IDENTITY,
+            parallel: true,
+        },
+        ambient: ia,
+        lights: vec![directional(l1), directional(l2)],
+        materials: vec![Material {
+            color: Vec3::ONE,
+            ka: 0.25,
+            ..material(0.6, 0.0, 1.0)
+        }],
+        textures: Vec::new(),
+        objects: vec![Object {
+            name: "plane".into(),
+            mesh: Mesh {
+                positions: corners.to_vec(),
+                normals: vec![f(n); 3],
+                uvs: vec![Vec2::ZERO; 3],
+                triangles: vec![[0, 1, 2]],
+                materials: vec![0],
+            },
+            transform: DMat4::IDENTITY,
+            shading: ShadingMode::Phong,
+        }],
+        cull_backfaces: false,
+    };
+    let prepared = prepare(&scene).expect("prepare");
+    let shaded = shade_surface(
+        &prepared.view(),
+        0,
+        [0.2, 0.3, 0.5],
+        Viewer::Ray(f(-n)),
+        |_, _, _| true,
+    );
     close(
-        total.diffuse,
+        shaded.color,
         ia.as_dvec3() * 0.25 + IP * 0.6 * (0.4_f64.cos() + 0.9_f64.cos()),
         "Ka Ia + sum Kd Ip cos",
     );

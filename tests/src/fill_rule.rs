@@ -22,7 +22,7 @@
 
 use glam::{DMat4, Vec3};
 use imsynth_kernel::scene::{Camera, Scene};
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::zbuffer::layout::SetupTri;
 use imsynth_kernel::zbuffer::setup::SUBPIXEL;
 

@@ -9,7 +9,7 @@ use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, ResolvedStack};
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
 use imsynth_kernel::scene::Scene;
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::{
     assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
     perspective_camera, scene_with,

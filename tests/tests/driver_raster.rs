@@ -12,7 +12,7 @@
 use glam::DVec3;
 use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::sphere;
-use imsynth_kernel::shade::ShadingMode;
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_tests::fill_rule::{
     fan, fixed, grid_triangles, pixel_scene, shared_edges, top_left_covers, PixelTri,
 };

@@ -18,7 +18,7 @@ use imsynth_kernel::mesh::{sphere, unit_cube, Mesh};
 use imsynth_kernel::projection as proj;
 use imsynth_kernel::raytrace::{self, TraceOptions};
 use imsynth_kernel::scene::{Camera, Object, Scene};
-use imsynth_kernel::shade::{Light, Material, ShadingMode, Texture};
+use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_kernel::zbuffer;
 use imsynth_tests::{
     assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,

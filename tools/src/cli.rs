@@ -1,26 +1,15 @@
-//! The `imsynth` command line (DESIGN §8): argument parsing (clap derive), dispatch, and the
-//! one-line error report with its exit code.
-//!
-//! Every failure prints exactly one line, `imsynth: error: <message>`, on stderr and exits with
-//! the code of [`crate::error::ExitStatus`]: 1 a comparison failed (`diff`, `reference
-//! --check`), 2 usage errors (clap's included), 65 bad input data, 69 no Vulkan device or
-//! feature, 70 internal, 74 I/O, 75 GPU timeout or device lost. A panic is caught, reported as
-//! an internal error on that one line (no backtrace) and exits 70.
+//! The `imsynth` command line's arguments (clap derive): the subcommands and their options,
+//! with the command line's own value types (`BackendArg`, `RendererArg`, `ShadingArg`) mapped
+//! into the library's. Running and error reporting are in [`crate::app`].
 
-use std::ffi::OsString;
 use std::path::PathBuf;
-use std::process::ExitCode;
-use std::sync::Mutex;
 
-use clap::error::ErrorKind;
 use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
 use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
+use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
-use imsynth_kernel::shade::ShadingMode;
-use serde::{Deserialize, Serialize};
-
-use crate::diff::{tolerance_channels, Channel};
-use crate::error::{Error, ExitStatus};
+use imsynth_scene::diff::{tolerance_channels, Channel};
+use imsynth_scene::render::{Backend, Renderer};
 
 /// Renders scenes with the compute z-buffer or ray tracer (GPU, Vulkan) or their CPU
 /// references; profiles, compares and checks the results.
@@ -67,8 +56,8 @@ pub struct DeformArgs {
     #[arg(long, default_value_t = 0)]
     pub frame: u32,
     /// Where the deformation runs: the GPU kernel or the CPU reference (f64).
-    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
     #[arg(long)]
     pub device: Option<String>,
@@ -87,44 +76,38 @@ pub struct MeshArgs {
     pub out: PathBuf,
 }
 
-/// Where a renderer runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Backend {
+/// Where a kernel runs (`--backend`; the library's [`Backend`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
     /// Vulkan compute on the chosen device.
     Gpu,
     /// The CPU reference (imsynth-kernel).
     Cpu,
 }
 
-/// Which rendering algorithm runs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Renderer {
+impl From<BackendArg> for Backend {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Gpu => Self::Gpu,
+            BackendArg::Cpu => Self::Cpu,
+        }
+    }
+}
+
+/// Which rendering algorithm runs (`--renderer`; the library's [`Renderer`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum RendererArg {
     /// The compute z-buffer (DESIGN §3).
     Zbuffer,
     /// The Whitted ray tracer (DESIGN §4).
     Raytrace,
 }
 
-impl Renderer {
-    /// The name on the command line and in files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Zbuffer => "zbuffer",
-            Self::Raytrace => "raytrace",
-        }
-    }
-}
-
-impl Backend {
-    /// The name on the command line and in files.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Gpu => "gpu",
-            Self::Cpu => "cpu",
+impl From<RendererArg> for Renderer {
+    fn from(r: RendererArg) -> Self {
+        match r {
+            RendererArg::Zbuffer => Self::Zbuffer,
+            RendererArg::Raytrace => Self::Raytrace,
         }
     }
 }
@@ -199,11 +182,11 @@ pub struct RenderArgs {
     #[arg(long, value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_IMAGE_SIDE)))]
     pub height: Option<u32>,
     /// Rendering algorithm.
-    #[arg(long, value_enum, default_value_t = Renderer::Zbuffer)]
-    pub renderer: Renderer,
+    #[arg(long, value_enum, default_value_t = RendererArg::Zbuffer)]
+    pub renderer: RendererArg,
     /// Where it runs.
-    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
-    pub backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
     #[arg(long)]
     pub device: Option<String>,
@@ -329,7 +312,7 @@ pub struct DiffArgs {
     /// Write a heat map EXR (R: largest error, differs: mask) and a PNG beside it.
     #[arg(long, value_name = "OUT.exr")]
     pub heatmap: Option<PathBuf>,
-    /// Print the report as JSON (schema: `imsynth::cli_diff`) instead of text.
+    /// Print the report as JSON (schema: `imsynth::commands::diff`) instead of text.
     #[arg(long)]
     pub json: bool,
 }
@@ -352,7 +335,7 @@ pub struct ReferenceArgs {
     pub only: Vec<String>,
     /// Render with this backend instead of each scene's (checking only).
     #[arg(long, value_enum)]
-    pub backend: Option<Backend>,
+    pub backend: Option<BackendArg>,
     /// Where a failed check writes the current image and its heat maps.
     #[arg(long, default_value = "target/reference-failures")]
     pub failures: PathBuf,
@@ -361,141 +344,9 @@ pub struct ReferenceArgs {
     pub device: Option<String>,
 }
 
-/// Runs a parsed command line; the status is 0, or 1 for a failed comparison.
-///
-/// # Errors
-/// Whatever the command fails with; [`Error::exit_status`] gives the exit code.
-pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
-    match &cli.command {
-        Command::Render(args) => crate::cli_render::render(args).map(|()| ExitStatus::Ok),
-        Command::Devices => crate::cli_devices::devices().map(|()| ExitStatus::Ok),
-        Command::Profile(args) => crate::cli_profile::profile(args).map(|()| ExitStatus::Ok),
-        Command::Diff(args) => crate::cli_diff::diff(args),
-        Command::Reference(args) => crate::cli_reference::reference(args),
-        Command::Mesh(args) => {
-            let triangles = crate::cli_mesh::mesh(
-                &args.kind,
-                &args.params,
-                &args.out,
-                std::path::Path::new(""),
-            )?;
-            println!("wrote {} ({triangles} triangles)", args.out.display());
-            Ok(ExitStatus::Ok)
-        }
-        Command::Deform(args) => crate::cli_deform::deform(args).map(|()| ExitStatus::Ok),
-    }
-}
-
-/// Prints the one error line.
-fn report(message: &str) {
-    eprintln!(
-        "imsynth: error: {}",
-        message.split_whitespace().collect::<Vec<_>>().join(" ")
-    );
-}
-
-/// clap's multi-line error as one line: the error, any tip, and the usage.
-fn clap_one_line(e: &clap::Error) -> String {
-    let text = e.to_string();
-    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-    let first = lines.next().unwrap_or("invalid command line");
-    let mut out = first.strip_prefix("error: ").unwrap_or(first).to_string();
-    for line in lines {
-        if let Some(tip) = line.strip_prefix("tip: ") {
-            out.push_str(&format!("; {tip}"));
-        } else if let Some(usage) = line.strip_prefix("Usage: ") {
-            out.push_str(&format!("; usage: {usage}"));
-        }
-    }
-    out
-}
-
-/// The last panic's message and location, recorded by the silent panic hook.
-static PANIC_MESSAGE: Mutex<Option<String>> = Mutex::new(None);
-
-/// Replaces the panic hook with one that only records the message, so a panic prints no
-/// backtrace; [`main`] reports it as one line.
-fn install_quiet_panic_hook() {
-    std::panic::set_hook(Box::new(|info| {
-        let payload = info.payload();
-        let what = payload
-            .downcast_ref::<&str>()
-            .map(|s| (*s).to_string())
-            .or_else(|| payload.downcast_ref::<String>().cloned())
-            .unwrap_or_else(|| "unknown panic".into());
-        let place = info
-            .location()
-            .map(|l| format!(" at {}:{}", l.file(), l.line()))
-            .unwrap_or_default();
-        if let Ok(mut slot) = PANIC_MESSAGE.lock() {
-            *slot = Some(format!("{what}{place}"));
-        }
-    }));
-}
-
-/// The whole program: parse `args` (the first is the program name), run, report.
-#[must_use]
-pub fn main_with(args: impl IntoIterator<Item = OsString>) -> ExitCode {
-    install_quiet_panic_hook();
-    let cli = match Cli::try_parse_from(args) {
-        Ok(cli) => cli,
-        Err(e) => {
-            return match e.kind() {
-                ErrorKind::DisplayHelp | ErrorKind::DisplayVersion => {
-                    // Help and version go to stdout and are no error.
-                    let _ = e.print();
-                    ExitCode::SUCCESS
-                }
-                ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand => {
-                    let _ = e.print();
-                    ExitCode::from(ExitStatus::Usage.code())
-                }
-                _ => {
-                    report(&clap_one_line(&e));
-                    ExitCode::from(ExitStatus::Usage.code())
-                }
-            };
-        }
-    };
-    let status = match std::panic::catch_unwind(|| run(&cli)) {
-        Ok(Ok(status)) => status,
-        Ok(Err(e)) => {
-            report(&e.to_string());
-            e.exit_status()
-        }
-        Err(_) => {
-            let message = PANIC_MESSAGE
-                .lock()
-                .ok()
-                .and_then(|m| m.clone())
-                .unwrap_or_default();
-            report(&Error::Internal(format!("panic: {message}")).to_string());
-            ExitStatus::Internal
-        }
-    };
-    ExitCode::from(status.code())
-}
-
-/// [`main_with`] on the process's arguments.
-#[must_use]
-pub fn main() -> ExitCode {
-    main_with(std::env::args_os())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn clap_errors_fold_into_one_line() {
-        let e = Cli::try_parse_from(["imsynth", "render", "--widht", "3"]).unwrap_err();
-        let line = clap_one_line(&e);
-        assert!(!line.contains('\n'));
-        assert!(
-            line.contains("--widht") && line.contains("usage: imsynth render"),
-            "{line}"
-        );
-    }
 
     #[test]
     fn image_size_options_reject_zero_and_oversize() {
