@@ -21,8 +21,8 @@
 //! have the (non-zero) sign of the doubled area; everything is computed in `i128`.
 
 use glam::{DMat4, Vec3};
-use imsynth_kernel::scene::{Camera, Scene};
 use imsynth_kernel::scene::ShadingMode;
+use imsynth_kernel::scene::{Camera, Scene};
 use imsynth_kernel::zbuffer::layout::SetupTri;
 use imsynth_kernel::zbuffer::setup::SUBPIXEL;
 

@@ -15,8 +15,8 @@ use glam::{DMat4, DVec3, DVec4, Vec2, Vec3};
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::Mesh;
 use imsynth_kernel::raytrace::{self, TraceOptions};
-use imsynth_kernel::scene::{Object, Scene};
 use imsynth_kernel::scene::{Material, ShadingMode};
+use imsynth_kernel::scene::{Object, Scene};
 use imsynth_tests::{
     assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
     perspective_camera, triangle_soup,
