@@ -1,68 +1,12 @@
 //! The report of `imsynth profile`: built from the GPU profiles of `imsynth_vk::profile`,
 //! printed as text or as JSON, and laid out as a Chrome trace ([`crate::trace_json`]).
 //!
-//! # JSON schema (`schema_version` 1)
-//!
-//! Stable: fields are only ever added (with a new `schema_version` if one changes meaning).
-//! Times are nanoseconds of GPU timestamps (`vkCmdWriteTimestamp` around each dispatch, times
-//! `timestampPeriod`); `null` stands for "not measured" or a non-finite number.
-//!
-//! ```text
-//! {
-//!   "schema_version": 1,
-//!   "imsynth_version": "0.1.0",
-//!   "device": { "name": str, "kind": str, "driver": str, "api_version": "1.3.230",
-//!               "timestamp_period_ns": number },
-//!   "warmup": int,                      // untimed runs before the timed ones
-//!   "runs": int,                        // timed runs
-//!   "profiles": [ {
-//!     "kernel": "zbuffer" | "raytrace" | "deform",
-//!     "scene": str,                     // built-in name ("small", "large") or the file path
-//!     "width": int, "height": int, "pixels": int,
-//!     "triangles": int, "vertices": int,
-//!     "stages": [ {                     // one per dispatch label, first-seen order;
-//!       "label": str,                   // the last one is "total" (sum of a run's dispatches)
-//!       "runs": int, "median_ns": number, "min_ns": number, "max_ns": number,
-//!       "relative_spread": number       // (max - min) / median
-//!     } ],
-//!     "throughput": [ {
-//!       "quantity": "triangles" | "pixels" | "primary_rays" | "shadow_rays" | "vertices",
-//!       "count": int,                   // items per run
-//!       "median_ns": number,            // the time they took (median)
-//!       "per_second": number,           // count / median time
-//!       "unit": "Mtriangles/s" | "Mpixels/s" | "Mrays/s" | "Mvertices/s",
-//!       "value": number                 // per_second / 1e6
-//!     } ],
-//!     "zbuffer": null | {
-//!       "driver": null | { "runs", "median_ns", "min_ns", "max_ns", "relative_spread" },
-//!                                       // the device's graphics pipeline, same triangles
-//!       "driver_over_compute": null | number, // driver median / compute median (> 1: compute faster)
-//!       "agreement": null | number,     // share of pixels with the same triangle
-//!       "wall": {                       // host wall clock of whole frames (uploads and
-//!         "compute_median_ns": number,  //   read-back included): a check on the GPU
-//!         "driver_median_ns": null | number, // timestamps
-//!         "driver_over_compute": null | number
-//!       }
-//!     },
-//!     "raytrace": null | {
-//!       "lights": int, "max_depth": int, "shadows": bool,
-//!       "bvh": { "nodes": int, "leaves": int, "depth": int, "max_leaf_triangles": int,
-//!                "sah_cost": number, "build_ms": number },   // CPU build, wall clock
-//!       "primary": { "rays": int, "median_ns", "min_ns", "max_ns", "relative_spread", "runs" },
-//!       "shadow": null | { same fields }  // one ray per primary hit and light
-//!     },
-//!     "deform": null | { "records": int, "normals": bool }
-//!   } ]
-//! }
-//! ```
-//!
-//! zbuffer throughput: triangles and pixels over the total median. raytrace: pixels over the
-//! full render's total (one Whitted ray tree per pixel), primary and shadow rays over their own
-//! ray-query batches (`raytrace.closest`, `raytrace.occluded`), timed apart from the render.
-//! deform: vertices over the `deform.apply` median.
+//! The JSON schema (`schema_version` 1) and the trace format are described once, in
+//! `docs/profile.md`; `tests` in this module and `tools/tests/cli_profile.rs` hold this code to it.
 
 use imsynth_vk::profile::{
     per_second, DeformProfile, RayQueryProfile, RayTraceProfile, StageStats, Stats, ZBufferProfile,
+    TIMESTAMP_TRUST_FACTOR,
 };
 use imsynth_vk::{DeviceInfo, DispatchTime};
 use serde::Serialize;
@@ -187,8 +131,12 @@ impl Throughput {
 pub struct ZBufferExtra {
     /// The driver's draw times (`None`: the device lacks the features it needs).
     pub driver: Option<StatsReport>,
-    /// Driver median / compute median.
+    /// Driver median / compute median: from the GPU timestamps when `timestamps_trusted`,
+    /// else from the wall clock.
     pub driver_over_compute: Option<f64>,
+    /// Whether the GPU timestamps agree with the wall clock within
+    /// `imsynth_vk::profile::TIMESTAMP_TRUST_FACTOR` (compute and driver).
+    pub timestamps_trusted: bool,
     /// Share of pixels where both found the same triangle.
     pub agreement: Option<f64>,
     /// Host wall-clock times of whole frames (uploads and read-back included).
@@ -381,15 +329,12 @@ impl KernelReport {
         r.zbuffer = Some(ZBufferExtra {
             driver: p.driver.as_ref().map(Into::into),
             driver_over_compute: finite(p.ratio()),
+            timestamps_trusted: p.timestamps_trusted(),
             agreement: p.agreement,
             wall: WallClock {
                 compute_median_ns: p.wall.median_ns,
                 driver_median_ns: p.driver_wall.as_ref().map(|d| d.median_ns),
-                driver_over_compute: finite(
-                    p.driver_wall
-                        .as_ref()
-                        .map(|d| d.median_ns / p.wall.median_ns),
-                ),
+                driver_over_compute: finite(p.wall_ratio()),
             },
         });
         r.phases.push(compute(&p.runs, "compute"));
@@ -545,6 +490,11 @@ impl ProfileReport {
                 .collect();
             out.push(format!("  throughput: {}", rates.join(", ")));
             if let Some(z) = &p.zbuffer {
+                if !z.timestamps_trusted {
+                    out.push(format!(
+                        "  WARNING: the GPU timestamps disagree with the wall clock by more than {TIMESTAMP_TRUST_FACTOR}x: untrusted; the driver / compute ratio below is from the wall clock"
+                    ));
+                }
                 match &z.driver {
                     Some(s) => {
                         out.push(stats_row("driver rasterizer", s));
