@@ -69,9 +69,10 @@ pub fn exit_status(error: &Error) -> ExitStatus {
 fn vk_exit_status(e: &VkError) -> ExitStatus {
     use ash::vk::Result as R;
     match e {
-        VkError::Loader(_) | VkError::NoDevice(_) | VkError::MissingFeature { .. } => {
-            ExitStatus::Unavailable
-        }
+        VkError::Loader(_)
+        | VkError::NoDevice(_)
+        | VkError::NoSurface(_)
+        | VkError::MissingFeature { .. } => ExitStatus::Unavailable,
         VkError::Call {
             result:
                 R::ERROR_INCOMPATIBLE_DRIVER
@@ -98,6 +99,7 @@ mod tests {
         let code = |e: VkError| exit_status(&Error::Vk(e)).code();
         assert_eq!(code(VkError::Loader("x".into())), 69);
         assert_eq!(code(VkError::NoDevice("x".into())), 69);
+        assert_eq!(code(VkError::NoSurface("x".into())), 69);
         assert_eq!(
             code(VkError::MissingFeature {
                 device: "d".into(),

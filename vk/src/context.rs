@@ -50,6 +50,10 @@ pub struct ContextOptions {
     pub device: Option<String>,
     /// Limit for every fence wait.
     pub timeout: Duration,
+    /// Instance extensions a window surface needs (`crate::present::surface_extensions`);
+    /// empty, the default, for headless work. When not empty the device is created with
+    /// `VK_KHR_swapchain` as well, so a [`crate::present::Presenter`] can be made on it.
+    pub surface_extensions: Vec<&'static CStr>,
 }
 
 impl Default for ContextOptions {
@@ -58,6 +62,7 @@ impl Default for ContextOptions {
             validation: Validation::Off,
             device: None,
             timeout: Duration::from_secs(60),
+            surface_extensions: Vec::new(),
         }
     }
 }
@@ -151,6 +156,7 @@ pub struct Context {
     command_pool: vk::CommandPool,
     allocator: ManuallyDrop<Mutex<Allocator>>,
     timeout: Duration,
+    presentation: bool,
 }
 
 fn version_string(v: u32) -> String {
@@ -240,7 +246,11 @@ fn load_entry() -> Result<ash::Entry> {
     unsafe { ash::Entry::load() }.map_err(|e| VkError::Loader(e.to_string()))
 }
 
-fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::Instance> {
+fn create_instance(
+    entry: &ash::Entry,
+    validation: Validation,
+    surface_extensions: &[&'static CStr],
+) -> Result<ash::Instance> {
     let app = vk::ApplicationInfo::default()
         .application_name(c"imsynth")
         .engine_name(c"imsynth")
@@ -256,6 +266,18 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
     });
     if has_debug_utils {
         extensions.push(ash::ext::debug_utils::NAME.as_ptr());
+    }
+    for &name in surface_extensions {
+        if !available_ext
+            .iter()
+            .any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name))
+        {
+            return Err(VkError::NoDevice(format!(
+                "the Vulkan loader does not offer the surface extension {}",
+                name.to_string_lossy()
+            )));
+        }
+        extensions.push(name.as_ptr());
     }
     if validation != Validation::Off {
         // SAFETY: as above.
@@ -301,7 +323,7 @@ fn create_instance(entry: &ash::Entry, validation: Validation) -> Result<ash::In
 /// The loader cannot be loaded or the instance cannot be created.
 pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     let entry = load_entry()?;
-    let instance = create_instance(&entry, Validation::Off)?;
+    let instance = create_instance(&entry, Validation::Off, &[])?;
     // SAFETY: the instance is valid; it is destroyed right after.
     let result = unsafe { instance.enumerate_physical_devices() }
         .vk("vkEnumeratePhysicalDevices")
@@ -379,7 +401,7 @@ impl Context {
     /// No loader, no device, a missing feature (named), or a failed Vulkan call (named).
     pub fn new(options: &ContextOptions) -> Result<Self> {
         let entry = load_entry()?;
-        let instance = create_instance(&entry, options.validation)?;
+        let instance = create_instance(&entry, options.validation, &options.surface_extensions)?;
         let counters = Box::<ValidationCounters>::default();
         let mut partial = Partial::default();
         partial.instance = Some(instance.clone());
@@ -445,8 +467,28 @@ impl Context {
         let mut f2 = vk::PhysicalDeviceFeatures2::default()
             .features(base)
             .push_next(&mut f12);
+        let presentation = !options.surface_extensions.is_empty();
+        let device_extensions = if presentation {
+            // SAFETY: valid physical device.
+            let available =
+                unsafe { instance.enumerate_device_extension_properties(physical_device) }
+                    .vk("vkEnumerateDeviceExtensionProperties")?;
+            if !available.iter().any(|e| {
+                e.extension_name_as_c_str()
+                    .is_ok_and(|n| n == ash::khr::swapchain::NAME)
+            }) {
+                return Err(VkError::MissingFeature {
+                    device: info.name,
+                    feature: "VK_KHR_swapchain (presentation to a window)",
+                });
+            }
+            vec![ash::khr::swapchain::NAME.as_ptr()]
+        } else {
+            Vec::new()
+        };
         let device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
+            .enabled_extension_names(&device_extensions)
             .push_next(&mut f2);
         // SAFETY: the create info and its chain outlive the call.
         let device = unsafe { instance.create_device(physical_device, &device_info, None) }
@@ -492,6 +534,7 @@ impl Context {
             command_pool,
             allocator: ManuallyDrop::new(Mutex::new(allocator)),
             timeout: options.timeout,
+            presentation,
         })
     }
 
@@ -541,6 +584,13 @@ impl Context {
     #[must_use]
     pub fn allocator(&self) -> &Mutex<Allocator> {
         &self.allocator
+    }
+
+    /// Whether the device was created with `VK_KHR_swapchain` (and the instance with the
+    /// surface extensions of [`ContextOptions::surface_extensions`]).
+    #[must_use]
+    pub fn presentation(&self) -> bool {
+        self.presentation
     }
 
     /// The limit for every fence wait.

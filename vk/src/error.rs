@@ -34,6 +34,10 @@ pub enum VkError {
     /// No Vulkan device fits the request.
     #[error("no Vulkan device: {0}")]
     NoDevice(String),
+    /// Nothing can be shown in a window: no display, no surface for the window system, or a
+    /// device whose queue cannot present to it.
+    #[error("cannot present to a window: {0}")]
+    NoSurface(String),
     /// The chosen device lacks a feature imsynth needs.
     #[error("device '{device}' lacks the required feature {feature}")]
     MissingFeature {

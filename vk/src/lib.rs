@@ -21,6 +21,7 @@ pub mod driver_raster;
 pub mod error;
 pub mod output;
 pub mod pipeline;
+pub mod present;
 pub mod profile;
 pub mod raytrace;
 pub mod scene;
