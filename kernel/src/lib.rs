@@ -14,6 +14,7 @@ pub mod frame;
 pub mod framebuffer;
 pub mod gpu_scene;
 pub mod mesh;
+pub mod orbit;
 pub mod projection;
 pub mod raytrace;
 pub mod scene;

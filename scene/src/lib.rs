@@ -5,8 +5,9 @@
 //! renderer on the chosen backend (the `imsynth_vk` kernels or the `imsynth_kernel` CPU
 //! references) into a `Framebuffer`; [`io`] writes it (EXR, PNG) and reads and writes OBJ
 //! meshes, every output file whole or not at all ([`io::atomic_write`]). [`diff`] compares two
-//! framebuffers and [`reference`] checks a set of scenes against stored references. No
-//! command-line crates here: the `imsynth` binary (`tools/`) is a thin layer on top.
+//! framebuffers and [`reference`] checks a set of scenes against stored references; [`view`]
+//! is the live viewer's domain. No command-line crates here: the `imsynth` binary (`tools/`)
+//! is a thin layer on top.
 
 pub mod animate;
 pub mod bench_scenes;
@@ -16,5 +17,6 @@ pub mod format;
 pub mod io;
 pub mod reference;
 pub mod render;
+pub mod view;
 
 pub use error::{Error, FileError, ImageIoError, ObjError, SceneFileError};

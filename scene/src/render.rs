@@ -13,7 +13,7 @@ use imsynth_kernel::zbuffer::{cpu_before, Stage};
 use imsynth_vk::deform::DeformStage;
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
-use imsynth_vk::{Context, SceneBuffers, VkError};
+use imsynth_vk::{Context, DispatchTime, SceneBuffers, VkError};
 use serde::{Deserialize, Serialize};
 
 use crate::animate::{frame_scene, Animation, Deformer};
@@ -152,8 +152,7 @@ impl<'c> Renderers<'c> {
     /// Renders `scene` with `renderer` on `backend` (`options` for the ray tracer).
     ///
     /// # Errors
-    /// An invalid scene or ray-tracing option (65), a Vulkan failure, or the GPU backend
-    /// without a context (70).
+    /// As [`Renderers::render_timed`].
     pub fn render(
         &self,
         scene: &Scene,
@@ -161,12 +160,29 @@ impl<'c> Renderers<'c> {
         backend: Backend,
         options: &TraceOptions,
     ) -> Result<Framebuffer, Error> {
+        Ok(self.render_timed(scene, renderer, backend, options)?.0)
+    }
+
+    /// As [`Renderers::render`], with the GPU time of every dispatch (none on the CPU).
+    ///
+    /// # Errors
+    /// An invalid scene or ray-tracing option (65), a Vulkan failure, or the GPU backend
+    /// without a context (70).
+    pub fn render_timed(
+        &self,
+        scene: &Scene,
+        renderer: Renderer,
+        backend: Backend,
+        options: &TraceOptions,
+    ) -> Result<(Framebuffer, Vec<DispatchTime>), Error> {
         if backend == Backend::Cpu {
-            return match renderer {
-                Renderer::Zbuffer => Ok(imsynth_kernel::zbuffer::render(scene)?),
-                Renderer::Raytrace => imsynth_kernel::raytrace::render(scene, options)
-                    .map_err(|e| VkError::Trace(e).into()),
+            let framebuffer = match renderer {
+                Renderer::Zbuffer => imsynth_kernel::zbuffer::render(scene)?,
+                Renderer::Raytrace => {
+                    imsynth_kernel::raytrace::render(scene, options).map_err(VkError::Trace)?
+                }
             };
+            return Ok((framebuffer, Vec::new()));
         }
         let ctx = self
             .ctx
@@ -174,21 +190,20 @@ impl<'c> Renderers<'c> {
         Ok(match renderer {
             Renderer::Zbuffer => {
                 let zbuffer = get_or_build(&self.zbuffer, || ZBuffer::new(ctx))?;
-                if self.gpu_from == Stage::Vertex {
-                    zbuffer.render(scene)?.framebuffer
+                let rendered = if self.gpu_from == Stage::Vertex {
+                    zbuffer.render(scene)?
                 } else {
                     let prepared = prepare(scene)?;
                     let handoff = cpu_before(&prepared, self.gpu_from);
                     let mut buffers = SceneBuffers::upload(ctx, &prepared)?;
-                    zbuffer
-                        .render_from(&mut buffers, self.gpu_from, &handoff)?
-                        .framebuffer
-                }
+                    zbuffer.render_from(&mut buffers, self.gpu_from, &handoff)?
+                };
+                (rendered.framebuffer, rendered.timings)
             }
             Renderer::Raytrace => {
-                get_or_build(&self.raytracer, || RayTracer::new(ctx))?
-                    .render(scene, options)?
-                    .framebuffer
+                let traced = get_or_build(&self.raytracer, || RayTracer::new(ctx))?
+                    .render(scene, options)?;
+                (traced.framebuffer, traced.timings)
             }
         })
     }
