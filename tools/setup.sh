@@ -11,6 +11,8 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools glslc   # shaderc (static) for build-time GLSL -> SPIR-V
   openexr               # exrinfo/exrheader, to check our EXR files independently
   pkg-config
+  xvfb                  # imsynth view's tests: a virtual X display (its -fbdir screen dump is the screenshot)
+  libx11-6 libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6   # loaded at run time by winit (X11)
 )
 
 missing=()

@@ -11,6 +11,7 @@ use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_kernel::zbuffer::Stage;
 use imsynth_scene::diff::{tolerance_channels, Channel};
 use imsynth_scene::render::{Backend, Renderer};
+use imsynth_vk::present::PresentMode;
 
 /// Renders scenes with the compute z-buffer or ray tracer (GPU, Vulkan) or their CPU
 /// references; profiles, compares and checks the results.
@@ -39,6 +40,57 @@ pub enum Command {
     Mesh(MeshArgs),
     /// Deform an OBJ mesh with a deformation spec (TOML) and write the result as OBJ.
     Deform(DeformArgs),
+    /// Show a scene live in a window (X11), rendered by the GPU kernels (docs/viewer.md).
+    View(ViewArgs),
+}
+
+/// `imsynth view`.
+#[derive(Debug, Args)]
+pub struct ViewArgs {
+    /// Scene file (TOML); the built-in default scene when omitted.
+    pub scene: Option<PathBuf>,
+    /// The renderer to start with (a key switches).
+    #[arg(long, value_enum, default_value_t = RendererArg::Zbuffer)]
+    pub renderer: RendererArg,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Present mode; FIFO (vsync) by default, the others where the surface supports them.
+    #[arg(long, value_enum, default_value_t = PresentArg::Fifo)]
+    pub present: PresentArg,
+    /// Draw N frames, then exit 0.
+    #[arg(long, value_name = "N")]
+    pub exit_after: Option<u64>,
+    /// Replay timed actions from FILE (format in docs/viewer.md).
+    #[arg(long, value_name = "FILE")]
+    pub script: Option<PathBuf>,
+    /// Write every drawn frame's wall time and GPU stage times to FILE (JSON) on exit.
+    #[arg(long, value_name = "FILE")]
+    pub json_timings: Option<PathBuf>,
+    /// Ray tracer options.
+    #[command(flatten)]
+    pub trace: TraceArgs,
+}
+
+/// A swapchain present mode (`--present`; the Vulkan layer's [`PresentMode`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PresentArg {
+    /// Vertical-blank synchronised, every frame queued (always supported).
+    Fifo,
+    /// Vertical-blank synchronised, the newest frame replaces the queued one.
+    Mailbox,
+    /// Not synchronised (may tear).
+    Immediate,
+}
+
+impl From<PresentArg> for PresentMode {
+    fn from(p: PresentArg) -> Self {
+        match p {
+            PresentArg::Fifo => Self::Fifo,
+            PresentArg::Mailbox => Self::Mailbox,
+            PresentArg::Immediate => Self::Immediate,
+        }
+    }
 }
 
 /// `imsynth deform`.

@@ -7,3 +7,4 @@ pub mod mesh;
 pub mod profile;
 pub mod reference;
 pub mod render;
+pub mod view;
