@@ -401,3 +401,54 @@ fn a_screenshot_after_orbit_and_zoom_equals_imsynth_render_of_that_camera() {
         }
     }
 }
+
+#[test]
+fn screenshots_in_chosen_projections_equal_imsynth_render_of_that_projection() {
+    let dir = scratch("view", "projections");
+    let front = "target = [0, 0, 0] }\n";
+    let cubes = CUBES.replace("{eye}", "[0, 0, 4]");
+    let scene = write(&dir, "cubes.toml", &cubes);
+    // The viewer's projection key builds the file format's camera with the same eye, view
+    // direction and up, the target at the pivot's depth (here the origin): these files.
+    let with = |name: &str, extra: &str| {
+        let text = cubes.replace(front, &format!("{front}projection = \"{name}\"\n{extra}"));
+        write(&dir, &format!("{name}.toml"), &text)
+    };
+    let cases = [
+        ("isometric", with("isometric", "")),
+        ("cabinet", with("cabinet", "alpha_deg = 45\n")),
+        ("perspective", with("perspective", "")),
+    ];
+    let mut script = String::new();
+    for (i, (name, _)) in cases.iter().enumerate() {
+        let shot = s(&dir.join(format!("{name}-shot.exr")));
+        script.push_str(&format!("{i} projection {name}\n{i} screenshot {shot}\n"));
+    }
+    script.push_str(&format!("{} exit\n", cases.len()));
+    let script = write(&dir, "script.txt", &script);
+    let x = Xvfb::start(dir.clone());
+    let run = imsynth(&["view", &scene, "--script", &script], &viewer_env(&x));
+    assert_clean(&run);
+    let mut ids = Vec::new();
+    for (name, file) in &cases {
+        let out = dir.join(format!("{name}.exr"));
+        let render = imsynth(
+            &["render", file, "--out", &s(&out)],
+            &[("IMSYNTH_VALIDATION", "1")],
+        );
+        assert_code(&render, 0);
+        let expected = read_exr(&out).unwrap().framebuffer;
+        let shown = read_exr(&dir.join(format!("{name}-shot.exr")))
+            .unwrap()
+            .framebuffer;
+        assert_eq!(shown.id, expected.id, "{name}: object ids, exactly");
+        assert_eq!(
+            preview_rgba8(&shown),
+            preview_rgba8(&expected),
+            "{name}: colour"
+        );
+        ids.push(shown.id);
+    }
+    assert_ne!(ids[0], ids[1], "isometric and cabinet differ");
+    assert_ne!(ids[0], ids[2], "isometric and perspective differ");
+}

@@ -20,12 +20,13 @@ mod objects;
 use std::io::Read;
 use std::path::Path;
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 use imsynth_kernel::deform::{MasterClock, Stack};
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::{Scene, MAX_IMAGE_SIDE};
 
 pub use camera::{DEFAULT_FAR, DEFAULT_FOV_DEG, DEFAULT_NEAR, DEFAULT_SCREEN_HALF_HEIGHT};
+pub use file::ProjectionKind;
 pub use lights::{DEFAULT_ATTENUATION, DEFAULT_LIGHT_COLOR, DEFAULT_SPOT_EXPONENT};
 pub use locate::line_column;
 pub use materials::DEFAULT_MATERIAL;
@@ -143,6 +144,68 @@ pub fn default_scene(overrides: &Overrides) -> Result<LoadedScene, SceneFileErro
         Path::new(""),
         overrides,
     )
+}
+
+/// Dimetric foreshortening ratio of z used by [`look_at_camera`] (the course's "reduced by
+/// 1/2").
+pub const VIEW_DIMETRIC_RATIO: f64 = 0.5;
+/// Trimetric rotations (about y, then x) used by [`look_at_camera`], degrees.
+pub const VIEW_TRIMETRIC_DEG: (f64, f64) = (30.0, 20.0);
+/// Oblique receding-axis angle used by [`look_at_camera`], degrees.
+pub const VIEW_OBLIQUE_ALPHA_DEG: f64 = 45.0;
+
+/// The camera that the scene file's `[camera]` with `look_at = { eye, target, up }` and
+/// `projection = kind` builds for a `width x height` image, every other parameter at its
+/// default (dimetric, trimetric and oblique take [`VIEW_DIMETRIC_RATIO`],
+/// [`VIEW_TRIMETRIC_DEG`], [`VIEW_OBLIQUE_ALPHA_DEG`]): the viewer's projection key, through
+/// the one camera path of the file format.
+///
+/// # Errors
+/// [`Error::Request`] when the placement is degenerate (eye on target, up along the view).
+pub fn look_at_camera(
+    eye: DVec3,
+    target: DVec3,
+    up: DVec3,
+    kind: ProjectionKind,
+    width: u32,
+    height: u32,
+) -> Result<imsynth_kernel::scene::Camera, Error> {
+    use ProjectionKind as K;
+    let (ratio, (phi, theta), alpha) = (
+        VIEW_DIMETRIC_RATIO,
+        VIEW_TRIMETRIC_DEG,
+        VIEW_OBLIQUE_ALPHA_DEG,
+    );
+    let section = file::CameraSection {
+        look_at: Some(file::LookAt {
+            eye: eye.to_array(),
+            target: target.to_array(),
+            up: Some(up.to_array()),
+        }),
+        observer: None,
+        phigs: None,
+        projection: Some(kind),
+        fov_deg: None,
+        screen_distance: None,
+        screen_half_height: None,
+        view: None,
+        window: None,
+        half_height: None,
+        ratio: (kind == K::Dimetric).then_some(ratio),
+        phi_deg: (kind == K::Trimetric).then_some(phi),
+        theta_deg: (kind == K::Trimetric).then_some(theta),
+        alpha_deg: matches!(kind, K::Cavalier | K::Cabinet).then_some(alpha),
+        near: None,
+        far: None,
+    };
+    camera::build_camera(&section, width, height, &FieldPath::root().key("camera")).map_err(|e| {
+        Error::Request(format!(
+            "projection {}: {}: {}",
+            kind.name(),
+            e.field,
+            e.message
+        ))
+    })
 }
 
 /// Parses and converts scene text. `file` names the file in errors; `base_dir` is the folder

@@ -12,6 +12,7 @@
 //! | `zoom` | `FACTOR` (> 0) | magnify |
 //! | `reset` | | back to the scene's camera |
 //! | `renderer` | `zbuffer`, `raytrace` or `next` | switch renderer |
+//! | `projection` | `perspective`, `orthographic`, `isometric`, `dimetric`, `trimetric`, `cavalier`, `cabinet`, `scene` or `next` | projection (`scene`: the file's) |
 //! | `shading` | `flat`, `gouraud`, `phong`, `scene` or `next` | shading of every object (`scene`: the file's) |
 //! | `channel` | `colour`, `depth`, `normal`, `id`, `prim` or `next` | channel shown |
 //! | `frame` | `next`, `prev` or `N` | animation frame (wraps) |
@@ -24,6 +25,8 @@
 use std::path::PathBuf;
 
 use imsynth_kernel::scene::ShadingMode;
+
+use crate::format::ProjectionKind;
 
 use super::channel::Channel;
 use crate::render::Renderer;
@@ -61,6 +64,8 @@ pub enum Action {
     Reset,
     /// The renderer.
     Renderer(Pick<Renderer>),
+    /// The projection; `Set(None)` is the scene's own.
+    Projection(Pick<Option<ProjectionKind>>),
     /// Shading of every object; `Set(None)` is the scene's own.
     Shading(Pick<Option<ShadingMode>>),
     /// The channel shown.
@@ -106,6 +111,24 @@ fn shading_name(name: &str) -> Option<Option<ShadingMode>> {
         "phong" => Some(ShadingMode::Phong),
         _ => return None,
     })
+}
+
+/// Every projection kind, in the order the viewer's key cycles them.
+pub const PROJECTIONS: [ProjectionKind; 7] = [
+    ProjectionKind::Perspective,
+    ProjectionKind::Orthographic,
+    ProjectionKind::Isometric,
+    ProjectionKind::Dimetric,
+    ProjectionKind::Trimetric,
+    ProjectionKind::Cavalier,
+    ProjectionKind::Cabinet,
+];
+
+fn projection_name(name: &str) -> Option<Option<ProjectionKind>> {
+    if name == "scene" {
+        return Some(None);
+    }
+    PROJECTIONS.into_iter().find(|k| k.name() == name).map(Some)
 }
 
 fn renderer_name(name: &str) -> Option<Renderer> {
@@ -162,6 +185,9 @@ fn action(words: &[&str]) -> Result<Action, String> {
         "renderer" => Action::Renderer(
             pick(word(), renderer_name).ok_or_else(|| bad("zbuffer, raytrace or next"))?,
         ),
+        "projection" => Action::Projection(pick(word(), projection_name).ok_or_else(|| {
+            bad("perspective, orthographic, isometric, dimetric, trimetric, cavalier, cabinet, scene or next")
+        })?),
         "shading" => Action::Shading(
             pick(word(), shading_name).ok_or_else(|| bad("flat, gouraud, phong, scene or next"))?,
         ),
@@ -251,6 +277,9 @@ mod tests {
 2 reset
 2 renderer raytrace
 3 renderer next
+3 projection isometric
+3 projection scene
+3 projection next
 3 shading gouraud
 3 shading scene
 4 shading next
@@ -277,6 +306,9 @@ mod tests {
                 Action::Reset,
                 Action::Renderer(Pick::Set(Renderer::Raytrace)),
                 Action::Renderer(Pick::Next),
+                Action::Projection(Pick::Set(Some(ProjectionKind::Isometric))),
+                Action::Projection(Pick::Set(None)),
+                Action::Projection(Pick::Next),
                 Action::Shading(Pick::Set(Some(ShadingMode::Gouraud))),
                 Action::Shading(Pick::Set(None)),
                 Action::Shading(Pick::Next),
@@ -310,6 +342,7 @@ mod tests {
             ("0 exit now", 1, "takes 0 argument"),
             ("0 resize 0 10", 1, "not a positive integer"),
             ("0 channel alpha", 1, "'alpha' is not colour"),
+            ("0 projection fisheye", 1, "'fisheye' is not perspective"),
             ("0 screenshot a.png", 1, "not an .exr path"),
             ("0 frame -1", 1, "not next, prev"),
             ("0", 1, "missing action"),

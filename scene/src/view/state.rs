@@ -9,8 +9,10 @@ use imsynth_kernel::orbit::Orbit;
 use imsynth_kernel::scene::{Scene, ShadingMode};
 
 use super::channel::Channel;
-use super::script::{Action, FrameStep, Pick};
+use super::script::{Action, FrameStep, Pick, PROJECTIONS};
+use crate::format::{look_at_camera, ProjectionKind};
 use crate::render::Renderer;
+use crate::Error;
 
 /// What an action asks of the window (the rest only changes the state).
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -36,6 +38,8 @@ pub struct ViewState {
     pub pivot: DVec3,
     /// The renderer.
     pub renderer: Renderer,
+    /// The projection, `None`: the scene's.
+    pub projection: Option<ProjectionKind>,
     /// Shading of every object, `None`: the scene's.
     pub shading: Option<ShadingMode>,
     /// The channel shown.
@@ -65,6 +69,7 @@ impl ViewState {
             orbit: Orbit::default(),
             pivot: imsynth_kernel::orbit::pivot(scene),
             renderer,
+            projection: None,
             shading: None,
             channel: Channel::Colour,
             frame: 0,
@@ -86,6 +91,19 @@ impl ViewState {
                     Pick::Next => match self.renderer {
                         Renderer::Zbuffer => Renderer::Raytrace,
                         Renderer::Raytrace => Renderer::Zbuffer,
+                    },
+                }
+            }
+            Action::Projection(p) => {
+                self.projection = match p {
+                    Pick::Set(k) => *k,
+                    // The scene's, then each kind of the course.
+                    Pick::Next => match self.projection {
+                        None => Some(PROJECTIONS[0]),
+                        Some(k) => {
+                            let i = PROJECTIONS.iter().position(|&q| q == k).unwrap_or(0);
+                            PROJECTIONS.get(i + 1).copied()
+                        }
                     },
                 }
             }
@@ -131,21 +149,47 @@ impl ViewState {
     }
 
     /// The scene to render: `frame_scene` (the current animation frame of the scene) seen
-    /// through the orbited camera with the chosen shading. The scene's own view is
-    /// borrowed as it is.
-    #[must_use]
-    pub fn scene<'s>(&self, frame_scene: &'s Scene) -> Cow<'s, Scene> {
-        if self.orbit == Orbit::default() && self.shading.is_none() {
-            return Cow::Borrowed(frame_scene);
+    /// through the orbited camera with the chosen projection and shading. The scene's own
+    /// view is borrowed as it is.
+    ///
+    /// A chosen projection replaces the scene's camera by the one the scene format builds for
+    /// a look-at placement with the same eye, view direction and up, its target at the
+    /// pivot's depth ([`look_at_camera`]); the orbit then moves that camera.
+    ///
+    /// # Errors
+    /// A projection that cannot be built for the scene's camera (degenerate placement).
+    pub fn scene<'s>(&self, frame_scene: &'s Scene) -> Result<Cow<'s, Scene>, Error> {
+        if self.orbit == Orbit::default() && self.shading.is_none() && self.projection.is_none() {
+            return Ok(Cow::Borrowed(frame_scene));
         }
         let mut scene = frame_scene.clone();
-        scene.camera = self.orbit.camera(&frame_scene.camera, self.pivot);
+        let base = match self.projection {
+            None => frame_scene.camera.clone(),
+            Some(kind) => {
+                let view = frame_scene.camera.view;
+                let world = view.inverse();
+                let eye = world.transform_point3(DVec3::ZERO);
+                let forward = world.transform_vector3(-DVec3::Z);
+                let up = world.transform_vector3(DVec3::Y);
+                let depth = view.transform_point3(self.pivot).z.abs();
+                let depth = if depth > 1e-9 { depth } else { 1.0 };
+                look_at_camera(
+                    eye,
+                    eye + forward * depth,
+                    up,
+                    kind,
+                    scene.width,
+                    scene.height,
+                )?
+            }
+        };
+        scene.camera = self.orbit.camera(&base, self.pivot);
         if let Some(mode) = self.shading {
             for object in &mut scene.objects {
                 object.shading = mode;
             }
         }
-        Cow::Owned(scene)
+        Ok(Cow::Owned(scene))
     }
 
     /// The title bar's description: renderer, shading, channel and frame.
@@ -158,8 +202,10 @@ impl ViewState {
             Some(ShadingMode::Phong) => "phong",
         };
         format!(
-            "{}, {shading}, {}, frame {}/{}{}",
+            "{}, {}, {shading}, {}, frame {}/{}{}",
             self.renderer.name(),
+            self.projection
+                .map_or("scene projection", ProjectionKind::name),
             self.channel.name(),
             self.frame,
             self.frames,
@@ -182,7 +228,7 @@ mod tests {
     #[test]
     fn the_initial_view_is_the_scene_itself() {
         let (scene, state) = state();
-        assert!(matches!(state.scene(&scene), Cow::Borrowed(s) if *s == scene));
+        assert!(matches!(state.scene(&scene).unwrap(), Cow::Borrowed(s) if *s == scene));
         assert_eq!(state.pivot, imsynth_kernel::orbit::pivot(&scene));
     }
 
@@ -191,15 +237,16 @@ mod tests {
         let (scene, mut state) = state();
         assert_eq!(state.apply(&Action::Orbit(30.0, 10.0)), Effect::None);
         state.apply(&Action::Zoom(2.0));
-        let moved = state.scene(&scene);
+        let moved = state.scene(&scene).unwrap();
         assert_ne!(moved.camera, scene.camera);
         assert_eq!(moved.camera, state.orbit.camera(&scene.camera, state.pivot));
         assert!((state.orbit.yaw - 30f64.to_radians()).abs() < 1e-12);
         state.apply(&Action::Reset);
-        assert_eq!(state.scene(&scene).camera, scene.camera);
+        assert_eq!(state.scene(&scene).unwrap().camera, scene.camera);
         state.apply(&Action::Shading(Pick::Set(Some(ShadingMode::Flat))));
         assert!(state
             .scene(&scene)
+            .unwrap()
             .objects
             .iter()
             .all(|o| o.shading == ShadingMode::Flat));
@@ -231,6 +278,42 @@ mod tests {
         state.advance();
         assert_eq!(state.frame, 0);
         assert!(state.describe().contains("frame 0/3 (playing)"));
+    }
+
+    #[test]
+    fn projections_cycle_through_the_course_and_come_from_the_file_format() {
+        let (scene, mut state) = state();
+        let mut seen = Vec::new();
+        for _ in 0..8 {
+            state.apply(&Action::Projection(Pick::Next));
+            seen.push(state.projection);
+        }
+        let mut expected: Vec<_> = PROJECTIONS.into_iter().map(Some).collect();
+        expected.push(None);
+        assert_eq!(seen, expected);
+        let world = scene.camera.view.inverse();
+        let eye = world.transform_point3(DVec3::ZERO);
+        for kind in PROJECTIONS {
+            state.apply(&Action::Projection(Pick::Set(Some(kind))));
+            let camera = state.scene(&scene).unwrap().camera.clone();
+            assert_eq!(
+                camera.parallel,
+                kind != ProjectionKind::Perspective,
+                "{kind:?}"
+            );
+            let depth = scene.camera.view.transform_point3(state.pivot).z.abs();
+            let target = eye + world.transform_vector3(-DVec3::Z) * depth;
+            let up = world.transform_vector3(DVec3::Y);
+            let built = look_at_camera(eye, target, up, kind, scene.width, scene.height).unwrap();
+            assert_eq!(camera, built, "{kind:?}");
+        }
+        // The default scene's camera is a look-at perspective: rebuilt, its view is the same.
+        state.apply(&Action::Projection(Pick::Set(Some(
+            ProjectionKind::Perspective,
+        ))));
+        let camera = state.scene(&scene).unwrap().camera.clone();
+        assert!(camera.view.abs_diff_eq(scene.camera.view, 1e-9));
+        assert!(state.describe().contains("perspective"));
     }
 
     #[test]

@@ -344,7 +344,7 @@ impl App<'_> {
             self.state.frame,
             Backend::Gpu,
         )?;
-        let scene = self.state.scene(&frame);
+        let scene = self.state.scene(&frame)?;
         let (framebuffer, stages) =
             self.renderers
                 .render_timed(&scene, self.state.renderer, Backend::Gpu, &self.trace)?;
@@ -453,6 +453,7 @@ impl App<'_> {
                 "r" | "R" => Action::Reset,
                 "t" | "T" => Action::Renderer(Pick::Next),
                 "m" | "M" => Action::Shading(Pick::Next),
+                "o" | "O" => Action::Projection(Pick::Next),
                 "c" | "C" => Action::Channel(Pick::Next),
                 "." => Action::Frame(FrameStep::Next),
                 "," => Action::Frame(FrameStep::Prev),
