@@ -1,9 +1,11 @@
 //! `imsynth view` under a virtual X display: each test starts its own Xvfb (installed by
 //! tools/setup.sh; a missing Xvfb fails the test) and stops it. A scripted run draws, resizes,
-//! changes shading and renderer, steps and plays frames and exits 0 with validation on and
-//! silent; screenshots of the X display (Xvfb's own screen dump, `-fbdir`, an XWD file) equal
-//! `imsynth render` of the same view: the ids exactly (through the id false colours), the
-//! colour within 1/255 after sRGB. Without a display: one error line and exit 69.
+//! changes shading, projection and renderer, steps and plays frames and exits 0 with
+//! synchronization validation on and silent; screenshots of the X display (Xvfb's own screen
+//! dump, `-fbdir`, an XWD file) equal `imsynth render` of the same view: the ids exactly
+//! (through the id false colours), the colour within 1/255 after sRGB; EXR screenshots after
+//! an orbit and zoom, or in a chosen projection, equal `imsynth render` of the equivalent
+//! camera. Without a display: one error line and exit 69.
 
 mod common;
 
@@ -178,7 +180,8 @@ fn a_scripted_run_resizes_shades_steps_and_exits_clean() {
         "script.txt",
         &format!(
             "0 shading flat\n1 resize 60 50\n2 orbit 20 10\n3 shading gouraud\n\
-             4 frame next\n5 play on\n7 play off\n7 renderer raytrace\n8 channel depth\n\
+             3 projection isometric\n4 frame next\n5 play on\n6 projection scene\n\
+             7 play off\n7 renderer raytrace\n8 channel depth\n\
              9 screenshot {}\n9 reset\n10 frame prev\n",
             s(&shot)
         ),
@@ -194,7 +197,11 @@ fn a_scripted_run_resizes_shades_steps_and_exits_clean() {
             "--json-timings",
             &s(&timings),
         ],
-        &viewer_env(&x),
+        // Synchronization validation as well as the standard checks.
+        &[
+            ("DISPLAY", x.display.as_str()),
+            ("IMSYNTH_VALIDATION", "sync"),
+        ],
     );
     assert_clean(&run);
     assert!(

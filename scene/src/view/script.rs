@@ -12,7 +12,7 @@
 //! | `zoom` | `FACTOR` (> 0) | magnify |
 //! | `reset` | | back to the scene's camera |
 //! | `renderer` | `zbuffer`, `raytrace` or `next` | switch renderer |
-//! | `projection` | `perspective`, `orthographic`, `isometric`, `dimetric`, `trimetric`, `cavalier`, `cabinet`, `scene` or `next` | projection (`scene`: the file's) |
+//! | `projection` | a `camera.projection` name, `scene` or `next` | projection (`scene`: the file's) |
 //! | `shading` | `flat`, `gouraud`, `phong`, `scene` or `next` | shading of every object (`scene`: the file's) |
 //! | `channel` | `colour`, `depth`, `normal`, `id`, `prim` or `next` | channel shown |
 //! | `frame` | `next`, `prev` or `N` | animation frame (wraps) |
@@ -124,6 +124,10 @@ pub const PROJECTIONS: [ProjectionKind; 7] = [
     ProjectionKind::Cabinet,
 ];
 
+/// What `projection` takes, for its error message.
+const PROJECTION_WORDS: &str =
+    "perspective, orthographic, isometric, dimetric, trimetric, cavalier, cabinet, scene or next";
+
 fn projection_name(name: &str) -> Option<Option<ProjectionKind>> {
     if name == "scene" {
         return Some(None);
@@ -185,9 +189,9 @@ fn action(words: &[&str]) -> Result<Action, String> {
         "renderer" => Action::Renderer(
             pick(word(), renderer_name).ok_or_else(|| bad("zbuffer, raytrace or next"))?,
         ),
-        "projection" => Action::Projection(pick(word(), projection_name).ok_or_else(|| {
-            bad("perspective, orthographic, isometric, dimetric, trimetric, cavalier, cabinet, scene or next")
-        })?),
+        "projection" => {
+            Action::Projection(pick(word(), projection_name).ok_or_else(|| bad(PROJECTION_WORDS))?)
+        }
         "shading" => Action::Shading(
             pick(word(), shading_name).ok_or_else(|| bad("flat, gouraud, phong, scene or next"))?,
         ),
