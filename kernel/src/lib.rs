@@ -15,6 +15,7 @@ pub mod framebuffer;
 pub mod gpu_scene;
 pub mod mesh;
 pub mod place;
+pub mod orbit;
 pub mod projection;
 pub mod raytrace;
 pub mod scene;

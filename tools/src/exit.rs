@@ -74,6 +74,7 @@ fn vk_exit_status(e: &VkError) -> ExitStatus {
         VkError::Loader(_)
         | VkError::NoDevice(_)
         | VkError::NoDriver { .. }
+        | VkError::NoSurface(_)
         | VkError::MissingFeature { .. } => ExitStatus::Unavailable,
         VkError::Call {
             result:
@@ -101,6 +102,7 @@ mod tests {
         let code = |e: VkError| exit_status(&Error::Vk(e)).code();
         assert_eq!(code(VkError::Loader("x".into())), 69);
         assert_eq!(code(VkError::NoDevice("x".into())), 69);
+        assert_eq!(code(VkError::NoSurface("x".into())), 69);
         assert_eq!(
             code(VkError::NoDriver {
                 call: "vkCreateInstance",

@@ -54,6 +54,10 @@ pub enum VkError {
         /// Its result code.
         result: vk::Result,
     },
+    /// Nothing can be shown in a window: no display, no surface for the window system, or a
+    /// device whose queue cannot present to it.
+    #[error("cannot present to a window: {0}")]
+    NoSurface(String),
     /// The chosen device lacks a feature imsynth needs.
     #[error("device '{device}' lacks the required feature {feature}")]
     MissingFeature {

@@ -22,6 +22,7 @@ pub mod error;
 pub mod output;
 pub mod pipeline;
 pub mod place;
+pub mod present;
 pub mod profile;
 pub mod raytrace;
 pub mod scene;
