@@ -10,6 +10,7 @@ pub mod bvh;
 pub mod clip;
 pub mod curve;
 pub mod deform;
+pub mod dmc;
 pub mod frame;
 pub mod framebuffer;
 pub mod gpu_scene;
