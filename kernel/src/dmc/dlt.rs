@@ -81,15 +81,31 @@ pub fn project(p: &Matrix34, x: DVec3) -> Option<DVec2> {
 /// cannot be projected.
 #[must_use]
 pub fn rms_error(p: &Matrix34, world: &[DVec3], image: &[DVec2]) -> f64 {
+    rms_error_lines(p, world, image, &vec![None; world.len()])
+}
+
+/// [`rms_error`] where a point with `lines[i] = Some(direction)` counts only its distance
+/// across `direction`.
+#[must_use]
+pub fn rms_error_lines(
+    p: &Matrix34,
+    world: &[DVec3],
+    image: &[DVec2],
+    lines: &[Option<DVec2>],
+) -> f64 {
     if world.is_empty() {
         return 0.0;
     }
     let mut sum = 0.0;
-    for (x, u) in world.iter().zip(image) {
-        match project(p, *x) {
-            Some(q) => sum += (q - *u).length_squared(),
-            None => return f64::INFINITY,
-        }
+    for ((x, u), line) in world.iter().zip(image).zip(lines) {
+        let Some(q) = project(p, *x) else {
+            return f64::INFINITY;
+        };
+        let d = q - *u;
+        sum += match line {
+            None => d.length_squared(),
+            Some(dir) => d.dot(dir.perp().normalize_or_zero()).powi(2),
+        };
     }
     (sum / world.len() as f64).sqrt()
 }
@@ -121,17 +137,52 @@ fn normalise3(points: &[DVec3]) -> (f64, DVec3, Vec<DVec3>) {
 /// The DLT design matrix of eq. 5 (`2n x 12`).
 #[must_use]
 pub fn design_matrix(world: &[DVec3], image: &[DVec2]) -> DMatrix<f64> {
-    let mut a = DMatrix::zeros(2 * world.len(), 12);
-    for (i, (x, u)) in world.iter().zip(image).enumerate() {
-        let xh = [x.x, x.y, x.z, 1.0];
-        for j in 0..4 {
-            a[(2 * i, j)] = xh[j];
-            a[(2 * i, 8 + j)] = -u.x * xh[j];
-            a[(2 * i + 1, 4 + j)] = xh[j];
-            a[(2 * i + 1, 8 + j)] = -u.y * xh[j];
+    design_matrix_lines(world, image, &vec![None; world.len()])
+}
+
+/// Rows of the linear system for `k` unknown columns of `P` (4 for the DLT, 3 for the
+/// homography) from homogeneous world points `xh`: two per point (eq. 5), one per line
+/// constraint `l . (P X) = 0` with `l` the image line through the point along `dir`.
+fn rows_for(xh: &[Vec<f64>], image: &[DVec2], lines: &[Option<DVec2>]) -> DMatrix<f64> {
+    let k = xh.first().map_or(4, Vec::len);
+    let n_rows: usize = lines.iter().map(|l| if l.is_some() { 1 } else { 2 }).sum();
+    let mut a = DMatrix::zeros(n_rows, 3 * k);
+    let mut row = 0;
+    for ((x, u), line) in xh.iter().zip(image).zip(lines) {
+        match line {
+            None => {
+                for j in 0..k {
+                    a[(row, j)] = x[j];
+                    a[(row, 2 * k + j)] = -u.x * x[j];
+                    a[(row + 1, k + j)] = x[j];
+                    a[(row + 1, 2 * k + j)] = -u.y * x[j];
+                }
+                row += 2;
+            }
+            Some(dir) => {
+                let nrm = dir.perp().normalize_or_zero();
+                let l = [nrm.x, nrm.y, -nrm.dot(*u)];
+                for (i, li) in l.iter().enumerate() {
+                    for j in 0..k {
+                        a[(row, i * k + j)] = li * x[j];
+                    }
+                }
+                row += 1;
+            }
         }
     }
     a
+}
+
+/// The design matrix with line constraints where `lines[i]` is `Some(direction)`.
+#[must_use]
+pub fn design_matrix_lines(
+    world: &[DVec3],
+    image: &[DVec2],
+    lines: &[Option<DVec2>],
+) -> DMatrix<f64> {
+    let xh: Vec<Vec<f64>> = world.iter().map(|x| vec![x.x, x.y, x.z, 1.0]).collect();
+    rows_for(&xh, image, lines)
 }
 
 /// Singular values (descending) and the right singular vector of the smallest one.
@@ -208,16 +259,46 @@ fn canonical(mut p: Matrix34, x: DVec3) -> Matrix34 {
 /// [`DmcError::Dlt`]: mismatched or too few points, non-finite input, SVD failure, or all
 /// points collinear.
 pub fn estimate(world: &[DVec3], image: &[DVec2]) -> Result<Dlt, DmcError> {
+    estimate_lines(world, image, &vec![None; world.len()])
+}
+
+/// [`estimate`] where a point with `lines[i] = Some(direction)` is only known across
+/// `direction` (a point of a solid bar): it gives the one equation `l . (P X) = 0`, `l` the
+/// image line through it along `direction`. At least 11 equations are needed.
+///
+/// # Errors
+/// Those of [`estimate`].
+pub fn estimate_lines(
+    world: &[DVec3],
+    image: &[DVec2],
+    lines: &[Option<DVec2>],
+) -> Result<Dlt, DmcError> {
     check_counts(world.len(), image.len(), 6)?;
-    if world.iter().any(|x| !x.is_finite()) || image.iter().any(|u| !u.is_finite()) {
+    check_counts(world.len(), lines.len(), 6)?;
+    if world.iter().any(|x| !x.is_finite())
+        || image.iter().any(|u| !u.is_finite())
+        || lines
+            .iter()
+            .flatten()
+            .any(|d| !d.is_finite() || d.length() == 0.0)
+    {
         return Err(DmcError::Dlt("control point is not finite".into()));
+    }
+    let equations: usize = lines.iter().map(|l| if l.is_some() { 1 } else { 2 }).sum();
+    if equations < 12 {
+        return Err(DmcError::Dlt(format!(
+            "{equations} equations from the control points, at least 12 needed"
+        )));
     }
     let (t, img) = normalise2(image);
     let (k, c, w) = normalise3(world);
-    let (sigma, v) = null_vector(design_matrix(&w, &img))?;
+    let (sigma, v) = null_vector(design_matrix_lines(&w, &img, lines))?;
     let coplanar = sigma[9] < COPLANAR_TOLERANCE * sigma[0];
     let (p, method) = if coplanar {
-        (homography_projection(world, &t, &img)?, Method::Homography)
+        (
+            homography_projection(world, &t, &img, lines)?,
+            Method::Homography,
+        )
     } else {
         // P = T^-1 P~ U with U = [k I, -k c; 0 1].
         let pn = DMatrix::from_row_slice(3, 4, &v);
@@ -254,7 +335,7 @@ pub fn estimate(world: &[DVec3], image: &[DVec2]) -> Result<Dlt, DmcError> {
     Ok(Dlt {
         p,
         method,
-        rms: rms_error(&p, world, image),
+        rms: rms_error_lines(&p, world, image, lines),
         singular_values: sigma,
     })
 }
@@ -265,7 +346,12 @@ fn mat3_to_na(m: &DMat3) -> DMatrix<f64> {
 
 /// The plane through `world` (least squares: the centroid and the two largest principal
 /// directions), a homography from its coordinates to the image, and the 3x4 `P = G M`.
-fn homography_projection(world: &[DVec3], t: &DMat3, img: &[DVec2]) -> Result<Matrix34, DmcError> {
+fn homography_projection(
+    world: &[DVec3],
+    t: &DMat3,
+    img: &[DVec2],
+    lines: &[Option<DVec2>],
+) -> Result<Matrix34, DmcError> {
     let n = world.len() as f64;
     let c = world.iter().copied().sum::<DVec3>() / n;
     let mut cov = DMatrix::<f64>::zeros(3, 3);
@@ -294,16 +380,8 @@ fn homography_projection(world: &[DVec3], t: &DMat3, img: &[DVec2]) -> Result<Ma
         .map(|x| DVec2::new((*x - c).dot(e1), (*x - c).dot(e2)))
         .collect();
     let (s, plane_n) = normalise2(&plane);
-    let mut a = DMatrix::zeros(2 * plane_n.len(), 9);
-    for (i, (x, u)) in plane_n.iter().zip(img).enumerate() {
-        let xh = [x.x, x.y, 1.0];
-        for j in 0..3 {
-            a[(2 * i, j)] = xh[j];
-            a[(2 * i, 6 + j)] = -u.x * xh[j];
-            a[(2 * i + 1, 3 + j)] = xh[j];
-            a[(2 * i + 1, 6 + j)] = -u.y * xh[j];
-        }
-    }
+    let xh: Vec<Vec<f64>> = plane_n.iter().map(|x| vec![x.x, x.y, 1.0]).collect();
+    let a = rows_for(&xh, img, lines);
     let (sigma, h) = null_vector(a)?;
     if sigma[7] < 1e-12 * sigma[0] {
         return Err(DmcError::Dlt("homography is degenerate".into()));

@@ -80,15 +80,41 @@ impl Shape {
 /// [`DmcError::TextTooLong`] when no allowed symbol holds the text; [`DmcError::EmptyText`]
 /// for an empty text.
 pub fn encode(text: &str, shape: Shape) -> Result<ModuleMatrix, DmcError> {
+    encode_list(text, shape.sizes(), shape)
+}
+
+/// Encodes `text` into the square symbol of `modules x modules` modules.
+///
+/// # Errors
+/// [`DmcError::InvalidParameter`] when `modules` is not an allowed square size (10, 12, ...,
+/// 26, 32, 36, 40, 44); [`DmcError::TextTooLong`] when the text does not fit it.
+pub fn encode_modules(text: &str, modules: usize) -> Result<ModuleMatrix, DmcError> {
+    let size = SQUARE_SIZES
+        .iter()
+        .zip([10, 12, 14, 16, 18, 20, 22, 24, 26, 32, 36, 40, 44])
+        .find(|(_, n)| *n == modules)
+        .map(|(s, _)| *s)
+        .ok_or(DmcError::InvalidParameter {
+            step: "encode",
+            what: "modules",
+            requirement: "one of 10, 12, ..., 26, 32, 36, 40, 44",
+            value: modules as f64,
+        })?;
+    encode_list(text, vec![size], Shape::Square)
+}
+
+fn encode_list(text: &str, sizes: Vec<SymbolSize>, shape: Shape) -> Result<ModuleMatrix, DmcError> {
     if text.is_empty() {
         return Err(DmcError::EmptyText);
     }
-    let list = SymbolList::with_whitelist(shape.sizes());
-    let code = DataMatrix::encode(text.as_bytes(), list).map_err(|_| DmcError::TextTooLong {
-        len: text.len(),
-        shape,
-        capacity: shape.byte_capacity(),
-    })?;
+    let code =
+        DataMatrix::encode(text.as_bytes(), SymbolList::with_whitelist(sizes)).map_err(|_| {
+            DmcError::TextTooLong {
+                len: text.len(),
+                shape,
+                capacity: shape.byte_capacity(),
+            }
+        })?;
     let bitmap = code.bitmap();
     Ok(ModuleMatrix {
         rows: bitmap.height(),

@@ -6,13 +6,165 @@
 //! - [`encode`] / [`decode`]: text <-> ECC 200 module matrix (`datamatrix` crate).
 //! - [`grid`]: the surfaces and the imaginary grid of module centres (§2, §6).
 //! - [`dlt`]: the 3x4 projection by DLT with Hartley normalisation and SVD (§6, eqs. 4-5).
+//! - [`mark`]: test images: the symbol on a surface as a [`crate::scene::Scene`] with ground
+//!   truth, and the degradations.
+//! - [`localise`]: coarse localisation (§2) on the image front end ([`FrontEnd`]).
+//! - [`scan`]: scanning along the four edges, eqs. 1-3 (§3).
+//! - [`control_points`]: the fifteen control points (§4).
+//! - [`classify`]: planar / cylindrical / spherical from the edge residuals (§5, Table 1).
+//! - [`relocate`]: the grid projected with `P` and the modules relocated (§7).
+//! - [`overlay`]: the debug pictures (Figs. 5-7).
+//! - [`read_with`]: every step in order, with timings, into a [`Reading`].
 
+pub mod classify;
+pub mod control_points;
 pub mod decode;
 pub mod dlt;
 pub mod encode;
 pub mod grid;
+pub mod localise;
+pub mod mark;
+pub mod overlay;
+#[cfg(test)]
+mod pipeline_tests;
+pub mod relocate;
+pub mod scan;
 
+use std::time::Instant;
+
+use glam::DVec2;
+
+pub use classify::Classification;
+pub use control_points::ControlPoint;
+pub use dlt::{Matrix34, Method};
 pub use encode::Shape;
+pub use grid::{CylinderAxis, ModuleGrid, Surface};
+pub use localise::{Cpu, FrontEnd, Mask};
+pub use mark::{generate, mark, Degradations, GenerateOptions, Marked, Style, Truth};
+
+/// A grey 8-bit image, row-major, row 0 at the top.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct GreyImage {
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// `width * height` grey levels.
+    pub pixels: Vec<u8>,
+}
+
+/// The kind of surface a symbol is on.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub enum SurfaceKind {
+    /// Flat.
+    Plane,
+    /// A cylinder.
+    Cylinder,
+    /// A sphere.
+    #[default]
+    Sphere,
+}
+
+/// Which surface model the reader uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub enum SurfaceChoice {
+    /// The one the classification gives (the others are tried after it if it fails).
+    #[default]
+    Auto,
+    /// A plane.
+    Plane,
+    /// A cylinder of the given radius (axis from the classification).
+    Cylinder,
+    /// A sphere of the given radius.
+    Sphere,
+}
+
+/// The reader's inputs besides the image (`imsynth dmc read`'s options).
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct ReadOptions {
+    /// Radius of the surface (needed for cylinders and spheres).
+    pub radius: Option<f64>,
+    /// Real symbol width, same unit.
+    pub symbol_size: f64,
+    /// Surface model.
+    pub surface: SurfaceChoice,
+    /// Adaptive-threshold block size (odd); `None`: a quarter of the smaller image side.
+    pub threshold_block: Option<u32>,
+    /// Adaptive-threshold offset in grey levels.
+    pub threshold_c: f64,
+    /// Whether relocation applies the correction between assumed and computed centres.
+    pub correct: bool,
+}
+
+impl ReadOptions {
+    /// The options with the defaults for everything but the three the paper needs.
+    #[must_use]
+    pub fn new(radius: Option<f64>, symbol_size: f64, surface: SurfaceChoice) -> Self {
+        Self {
+            radius,
+            symbol_size,
+            surface,
+            threshold_block: None,
+            threshold_c: 8.0,
+            correct: true,
+        }
+    }
+}
+
+/// Time spent in one step.
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct StepTime {
+    /// The step.
+    pub step: &'static str,
+    /// Milliseconds.
+    pub ms: f64,
+}
+
+/// Everything the reader found (`imsynth dmc read --json`).
+#[derive(Clone, Debug, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize))]
+pub struct Reading {
+    /// The decoded text.
+    pub text: String,
+    /// Corner module centres: top-left, top-right, bottom-right, bottom-left (the L corner).
+    pub corners: [[f64; 2]; 4],
+    /// Module rows and columns read from the clock tracks.
+    pub rows: usize,
+    /// Columns.
+    pub cols: usize,
+    /// Module pitch along the edges, pixels.
+    pub pitch_px: f64,
+    /// Every module found along the edges.
+    pub edge_modules: Vec<[f64; 2]>,
+    /// The fifteen control points.
+    pub control_points: Vec<ControlPoint>,
+    /// The surface classification.
+    pub classification: Classification,
+    /// The surface model used.
+    pub surface: Surface,
+    /// The 3x4 projection of the code's local frame into the image.
+    pub p: Matrix34,
+    /// DLT or, for coplanar control points, a homography.
+    pub method: Method,
+    /// RMS reprojection error of the control points, pixels.
+    pub reprojection_rms: f64,
+    /// The module matrix read (before the fixed patterns are restored).
+    pub modules: ModuleMatrix,
+    /// The predicted grid (projections), row-major.
+    pub predicted: Vec<[f64; 2]>,
+    /// Where each module was read (predicted plus correction), row-major.
+    pub module_centres: Vec<[f64; 2]>,
+    /// Fixed modules read wrong.
+    pub fixed_errors: usize,
+    /// Data modules corrected by Reed-Solomon.
+    pub data_errors: usize,
+    /// Time per step.
+    pub timings: Vec<StepTime>,
+}
 
 /// A Data Matrix as modules: `rows x cols`, row-major, row 0 at the top (the clock track),
 /// `true` for a dark module.
@@ -102,6 +254,209 @@ pub enum DmcError {
     /// The module matrix does not decode.
     #[error("decode: {0}")]
     Decode(String),
+    /// No symbol in the image.
+    #[error("localise: no symbol found: {0}")]
+    NotFound(String),
+    /// The symbol touches the image border.
+    #[error("localise: the symbol is partly outside the image (region corners {corners:?})")]
+    PartlyOutside {
+        /// Corners of the region that touches the border.
+        corners: [[f64; 2]; 4],
+    },
+    /// The edges could not be scanned.
+    #[error("scan: {0}")]
+    Scan(String),
+    /// The control points do not fit the surface of the given radius.
+    #[error("dlt: the control points do not fit a {surface} of radius {radius}: reprojection RMS {rms_px:.2} px for modules of {pitch_px:.1} px (wrong radius or surface?)")]
+    RadiusMismatch {
+        /// The surface tried.
+        surface: &'static str,
+        /// The radius given.
+        radius: f64,
+        /// RMS of the control points.
+        rms_px: f64,
+        /// Module pitch.
+        pitch_px: f64,
+    },
+    /// The input image is unusable.
+    #[error("image: {0}")]
+    Image(String),
+    /// The renderer or the image front end failed.
+    #[error("render: {0}")]
+    Render(String),
+}
+
+/// Largest control-point RMS, in module pitches, for which the surface model is accepted.
+pub const MAX_CONTROL_RMS: f64 = 0.3;
+
+fn surface_name(s: &Surface) -> &'static str {
+    match s {
+        Surface::Plane => "plane",
+        Surface::Cylinder { .. } => "cylinder",
+        Surface::Sphere { .. } => "sphere",
+    }
+}
+
+/// Reads the Data Matrix in `image` with the given front end, every step of the paper in
+/// order (module docs).
+///
+/// # Errors
+/// A [`DmcError`] that names the step: bad options or image, no symbol, symbol partly
+/// outside, edges not scanned, control points that do not fit the surface (wrong radius),
+/// a matrix that does not decode.
+pub fn read_with(
+    image: &GreyImage,
+    opts: &ReadOptions,
+    front: &dyn FrontEnd,
+) -> Result<Reading, DmcError> {
+    let bad = |what: &'static str, requirement: &'static str, value: f64| {
+        Err(DmcError::InvalidParameter {
+            step: "read",
+            what,
+            requirement,
+            value,
+        })
+    };
+    if !(opts.symbol_size > 0.0) || !opts.symbol_size.is_finite() {
+        return bad("symbol_size", "finite and > 0", opts.symbol_size);
+    }
+    if let Some(r) = opts.radius {
+        if !(r > 0.0) || !r.is_finite() {
+            return bad("radius", "finite and > 0", r);
+        }
+    }
+    let needs_radius = matches!(
+        opts.surface,
+        SurfaceChoice::Cylinder | SurfaceChoice::Sphere
+    );
+    if needs_radius && opts.radius.is_none() {
+        return bad("radius", "given for a cylinder or a sphere", f64::NAN);
+    }
+    let (w, h) = (image.width as usize, image.height as usize);
+    if w < 16 || h < 16 || image.pixels.len() != w * h {
+        return Err(DmcError::Image(format!(
+            "{}x{} image with {} pixels (at least 16x16, one byte per pixel)",
+            image.width,
+            image.height,
+            image.pixels.len()
+        )));
+    }
+    let mut timings = Vec::new();
+    let mut clock = Instant::now();
+    let mut lap = |step: &'static str, timings: &mut Vec<StepTime>| {
+        timings.push(StepTime {
+            step,
+            ms: clock.elapsed().as_secs_f64() * 1e3,
+        });
+        clock = Instant::now();
+    };
+
+    // Coarse localisation.
+    let block = opts
+        .threshold_block
+        .unwrap_or(((w.min(h) / 4) | 1).max(3) as u32);
+    let mask = front.threshold(image, block, opts.threshold_c)?;
+    lap("threshold", &mut timings);
+    let run = localise::run_pitch(&mask)
+        .ok_or_else(|| DmcError::NotFound("no dark structure after thresholding".into()))?;
+    let size = (2.0 * run.round() + 1.0).clamp(3.0, 255.0) as u32;
+    let closed = front.close(&mask, size)?;
+    lap("close", &mut timings);
+    let labels = front.label(&closed)?;
+    lap("label", &mut timings);
+    let located = localise::locate(&labels, w, h, (w * h / 400).max(100))?;
+    lap("corners", &mut timings);
+
+    // Edges, control points, classification.
+    let scanned = scan::scan(&mask, &closed, &located.corners)?;
+    lap("scan", &mut timings);
+    let control = control_points::control_points(&scanned);
+    lap("control_points", &mut timings);
+    let classification = classify::classify(&scanned);
+    lap("classify", &mut timings);
+
+    let grid = ModuleGrid::new(scanned.rows, scanned.cols, opts.symbol_size);
+    let axis = classification.axis;
+    let model = |kind: SurfaceKind| match (kind, opts.radius) {
+        (SurfaceKind::Plane, _) | (_, None) => Surface::Plane,
+        (SurfaceKind::Cylinder, Some(radius)) => Surface::Cylinder { radius, axis },
+        (SurfaceKind::Sphere, Some(radius)) => Surface::Sphere { radius },
+    };
+    let candidates: Vec<Surface> = match opts.surface {
+        SurfaceChoice::Plane => vec![Surface::Plane],
+        SurfaceChoice::Cylinder => vec![model(SurfaceKind::Cylinder)],
+        SurfaceChoice::Sphere => vec![model(SurfaceKind::Sphere)],
+        SurfaceChoice::Auto => {
+            let mut c = vec![model(classification.kind)];
+            for k in [
+                SurfaceKind::Sphere,
+                SurfaceKind::Cylinder,
+                SurfaceKind::Plane,
+            ] {
+                let s = model(k);
+                if !c.contains(&s) {
+                    c.push(s);
+                }
+            }
+            c
+        }
+    };
+    let image_pts: Vec<DVec2> = control.iter().map(ControlPoint::p).collect();
+    let lines: Vec<Option<DVec2>> = control
+        .iter()
+        .map(|c| c.line.map(DVec2::from_array))
+        .collect();
+    let mut first_error = None;
+    for surface in candidates {
+        let world: Vec<_> = control
+            .iter()
+            .map(|c| grid.centre(&surface, c.row as f64, c.col as f64))
+            .collect();
+        let attempt = (|| {
+            let est = dlt::estimate_lines(&world, &image_pts, &lines)?;
+            if est.rms > MAX_CONTROL_RMS * scanned.pitch {
+                return Err(DmcError::RadiusMismatch {
+                    surface: surface_name(&surface),
+                    radius: surface.radius().unwrap_or(f64::INFINITY),
+                    rms_px: est.rms,
+                    pitch_px: scanned.pitch,
+                });
+            }
+            let rel = relocate::relocate(&mask, &est.p, &grid, &surface, opts.correct);
+            let dec = decode::decode(&rel.modules)?;
+            Ok((est, rel, dec))
+        })();
+        match attempt {
+            Ok((est, rel, dec)) => {
+                lap("dlt_relocate_decode", &mut timings);
+                let arr = |v: &[DVec2]| v.iter().map(|p| p.to_array()).collect::<Vec<_>>();
+                return Ok(Reading {
+                    text: dec.text,
+                    corners: scanned.corners().map(|c| c.to_array()),
+                    rows: scanned.rows,
+                    cols: scanned.cols,
+                    pitch_px: scanned.pitch,
+                    edge_modules: scanned.modules().iter().map(|(_, m)| m.pos).collect(),
+                    control_points: control,
+                    classification,
+                    surface,
+                    p: est.p,
+                    method: est.method,
+                    reprojection_rms: est.rms,
+                    modules: rel.modules,
+                    predicted: arr(&rel.predicted),
+                    module_centres: arr(&rel.centres),
+                    fixed_errors: dec.fixed_errors,
+                    data_errors: dec.data_errors,
+                    timings,
+                });
+            }
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(first_error.unwrap_or_else(|| DmcError::Scan("no surface model to try".into())))
 }
 
 #[cfg(test)]

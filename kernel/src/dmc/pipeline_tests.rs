@@ -1,0 +1,179 @@
+//! Tests of the reading steps on rendered images, with the ground truth as the oracle for
+//! the image front end (a global threshold and the true symbol region instead of closing and
+//! labelling), so the geometry is tested apart from `kernel::image`.
+
+use glam::DVec2;
+
+use super::dlt::project;
+use super::*;
+
+/// The front end with oracles: a global threshold halfway between the image's 5th and 95th
+/// percentiles, and the true symbol region (the projected outline, quiet zone excluded) as
+/// the closed and labelled image.
+struct Oracle<'a> {
+    truth: &'a Truth,
+    width: usize,
+    height: usize,
+}
+
+fn outline(t: &Truth) -> Vec<DVec2> {
+    let (r, c) = (t.modules.rows as f64, t.modules.cols as f64);
+    let grid = ModuleGrid::new(t.modules.rows, t.modules.cols, t.symbol_size);
+    let steps = 64;
+    let mut poly = Vec::new();
+    let mut side = |from: (f64, f64), to: (f64, f64)| {
+        for k in 0..steps {
+            let f = k as f64 / steps as f64;
+            let (rr, cc) = (from.0 + (to.0 - from.0) * f, from.1 + (to.1 - from.1) * f);
+            if let Some(p) = project(&t.p, grid.centre(&t.surface, rr, cc)) {
+                poly.push(p);
+            }
+        }
+    };
+    side((-0.5, -0.5), (-0.5, c - 0.5));
+    side((-0.5, c - 0.5), (r - 0.5, c - 0.5));
+    side((r - 0.5, c - 0.5), (r - 0.5, -0.5));
+    side((r - 0.5, -0.5), (-0.5, -0.5));
+    poly
+}
+
+fn inside(poly: &[DVec2], p: DVec2) -> bool {
+    let mut odd = false;
+    for i in 0..poly.len() {
+        let (a, b) = (poly[i], poly[(i + 1) % poly.len()]);
+        if (a.y > p.y) != (b.y > p.y) && p.x < a.x + (p.y - a.y) / (b.y - a.y) * (b.x - a.x) {
+            odd = !odd;
+        }
+    }
+    odd
+}
+
+impl FrontEnd for Oracle<'_> {
+    fn threshold(&self, image: &GreyImage, _block: u32, _c: f64) -> Result<Mask, DmcError> {
+        let mut sorted = image.pixels.clone();
+        sorted.sort_unstable();
+        let lo = f64::from(sorted[sorted.len() / 20]);
+        let hi = f64::from(sorted[sorted.len() * 19 / 20]);
+        let level = (lo + hi) / 2.0;
+        Ok(Mask {
+            width: self.width,
+            height: self.height,
+            set: image.pixels.iter().map(|&v| f64::from(v) < level).collect(),
+        })
+    }
+
+    fn close(&self, _mask: &Mask, _size: u32) -> Result<Mask, DmcError> {
+        let poly = outline(self.truth);
+        Ok(Mask {
+            width: self.width,
+            height: self.height,
+            set: (0..self.width * self.height)
+                .map(|i| {
+                    let p =
+                        DVec2::new((i % self.width) as f64 + 0.5, (i / self.width) as f64 + 0.5);
+                    inside(&poly, p)
+                })
+                .collect(),
+        })
+    }
+
+    fn label(&self, mask: &Mask) -> Result<Vec<u32>, DmcError> {
+        Ok(mask.set.iter().map(|&s| u32::from(s)).collect())
+    }
+}
+
+fn opts(surface: SurfaceKind, arc: f64, style: Style, angle: f64, seed: u64) -> GenerateOptions {
+    GenerateOptions {
+        text: format!("IMSYNTH-{seed:04}"),
+        surface,
+        arc,
+        style,
+        view_angle_deg: angle,
+        view_azimuth_deg: 37.0 * seed as f64,
+        roll_deg: 23.0 * seed as f64,
+        width: 320,
+        height: 320,
+        supersample: 2,
+        seed,
+        ..GenerateOptions::default()
+    }
+}
+
+fn gt_rms(r: &Reading, truth: &Truth) -> f64 {
+    let n = truth.centres.len() as f64;
+    (r.predicted
+        .iter()
+        .zip(&truth.centres)
+        .map(|(p, q)| (DVec2::from_array(*p) - *q).length_squared())
+        .sum::<f64>()
+        / n)
+        .sqrt()
+}
+
+/// The cases the reader is held to: surface, arc/R, style, view angle, seed, and whether the
+/// oracle front end is run too. Spheres are not yet read (the edge scan loses the strongly
+/// foreshortened finder bars and the dots' rows, and the CPU front end's region joins the
+/// dark background past the limb at large arcs); the plane's oracle
+/// (a global threshold) reads a matrix Reed-Solomon cannot correct.
+const CASES: [(SurfaceKind, f64, Style, f64, u64, bool); 2] = [
+    (SurfaceKind::Plane, 1.0, Style::Square, 25.0, 1, false),
+    (SurfaceKind::Cylinder, 1.0, Style::Square, 30.0, 2, true),
+];
+
+fn check(
+    kind: SurfaceKind,
+    arc: f64,
+    style: Style,
+    angle: f64,
+    seed: u64,
+    with_oracle: bool,
+) -> Vec<String> {
+    let mut failures = Vec::new();
+    let (img, truth) = generate(&opts(kind, arc, style, angle, seed)).expect("generate");
+    let oracle = Oracle {
+        truth: &truth,
+        width: img.width as usize,
+        height: img.height as usize,
+    };
+    let mut fronts: Vec<(&str, &dyn FrontEnd)> = vec![("cpu", &Cpu)];
+    if with_oracle {
+        fronts.push(("oracle", &oracle));
+    }
+    for (name, front) in fronts {
+        let o = ReadOptions::new(truth.radius, truth.symbol_size, SurfaceChoice::Auto);
+        match read_with(&img, &o, front) {
+            Ok(r) => {
+                let rms = gt_rms(&r, &truth);
+                eprintln!(
+                    "{kind:?} arc {arc} {name}: {:?} class {:?} {:?} method {:?} ctrl rms {:.2} GT rms {rms:.2} pitch {:.1} diff {:?}",
+                    r.text, r.classification.kind, r.classification.values, r.method,
+                    r.reprojection_rms, truth.pitch_px, r.modules.differences(&truth.modules)
+                );
+                if r.text != truth.text
+                    || r.classification.kind != kind
+                    || r.modules.differences(&truth.modules) != Some(0)
+                    || rms > truth.pitch_px / 3.0
+                {
+                    failures.push(format!(
+                        "{kind:?} arc {arc} {name}: read {:?} as {:?}, GT rms {rms:.2}",
+                        r.text, r.classification.kind
+                    ));
+                }
+            }
+            Err(e) => failures.push(format!("{kind:?} arc {arc} {name}: {e}")),
+        }
+    }
+    failures
+}
+
+/// Generate, mark on a plane and a cylinder, render, read back: the exact text, the surface
+/// classified right, every module right, the predicted grid within a third of a module of the
+/// true centres.
+#[test]
+fn generated_symbols_read_back_exactly() {
+    let failures: Vec<String> = CASES
+        .iter()
+        .flat_map(|&(k, a, s, v, seed, o)| check(k, a, s, v, seed, o))
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}
