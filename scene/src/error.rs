@@ -161,6 +161,10 @@ pub enum Error {
         #[source]
         source: DeformError,
     },
+    /// Generating or reading a Data Matrix failed (`imsynth dmc`): bad options (2), or no
+    /// symbol read (65).
+    #[error("dmc {0}")]
+    Dmc(#[from] imsynth_kernel::dmc::DmcError),
     /// A bug: a panic caught at the top level, or a broken invariant.
     #[error("internal error: {0}")]
     Internal(String),

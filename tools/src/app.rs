@@ -40,6 +40,7 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
             Ok(ExitStatus::Ok)
         }
         Command::Deform(args) => crate::commands::deform::deform(args).map(|()| ExitStatus::Ok),
+        Command::Dmc(args) => crate::commands::dmc::dmc(args).map(|()| ExitStatus::Ok),
     }
 }
 

@@ -39,6 +39,143 @@ pub enum Command {
     Mesh(MeshArgs),
     /// Deform an OBJ mesh with a deformation spec (TOML) and write the result as OBJ.
     Deform(DeformArgs),
+    /// Data Matrix codes on curved surfaces: render one to an image, or read one.
+    Dmc(DmcArgs),
+}
+
+/// `imsynth dmc`.
+#[derive(Debug, Args)]
+pub struct DmcArgs {
+    /// Generate or read.
+    #[command(subcommand)]
+    pub command: DmcCommand,
+}
+
+/// `imsynth dmc generate|read`.
+#[derive(Debug, Subcommand)]
+pub enum DmcCommand {
+    /// Mark a code on a plane, cylinder or sphere, render it (CPU z-buffer) and write the grey
+    /// PNG and its ground truth as IMAGE.json.
+    Generate(DmcGenerateArgs),
+    /// Read a code from a grey (or colour) PNG and print its text.
+    Read(DmcReadArgs),
+}
+
+/// A surface on the command line.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DmcSurfaceArg {
+    /// Flat.
+    Plane,
+    /// A cylinder (axis along the symbol's columns).
+    Cylinder,
+    /// A sphere.
+    Sphere,
+}
+
+impl From<DmcSurfaceArg> for imsynth_kernel::dmc::SurfaceKind {
+    fn from(s: DmcSurfaceArg) -> Self {
+        match s {
+            DmcSurfaceArg::Plane => Self::Plane,
+            DmcSurfaceArg::Cylinder => Self::Cylinder,
+            DmcSurfaceArg::Sphere => Self::Sphere,
+        }
+    }
+}
+
+/// The surface model the reader uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DmcReadSurfaceArg {
+    /// The classification's, the others tried after it.
+    Auto,
+    /// Flat.
+    Plane,
+    /// A cylinder of radius `--radius`.
+    Cylinder,
+    /// A sphere of radius `--radius`.
+    Sphere,
+}
+
+impl From<DmcReadSurfaceArg> for imsynth_kernel::dmc::SurfaceChoice {
+    fn from(s: DmcReadSurfaceArg) -> Self {
+        match s {
+            DmcReadSurfaceArg::Auto => Self::Auto,
+            DmcReadSurfaceArg::Plane => Self::Plane,
+            DmcReadSurfaceArg::Cylinder => Self::Cylinder,
+            DmcReadSurfaceArg::Sphere => Self::Sphere,
+        }
+    }
+}
+
+/// How modules are marked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum DmcStyleArg {
+    /// Printed squares.
+    Square,
+    /// Dot-peened round dots.
+    Dot,
+}
+
+/// `imsynth dmc generate`.
+#[derive(Debug, Args)]
+pub struct DmcGenerateArgs {
+    /// Text to encode.
+    #[arg(long)]
+    pub text: String,
+    /// The surface the code is marked on.
+    #[arg(long, value_enum, default_value_t = DmcSurfaceArg::Sphere)]
+    pub surface: DmcSurfaceArg,
+    /// Symbol width over the surface radius (ignored on a plane).
+    #[arg(long, default_value_t = 0.8)]
+    pub arc: f64,
+    /// Square symbol of N x N modules (default: the smallest that holds the text).
+    #[arg(long, value_name = "N")]
+    pub modules: Option<usize>,
+    /// Printed squares or dots.
+    #[arg(long, value_enum, default_value_t = DmcStyleArg::Square)]
+    pub style: DmcStyleArg,
+    /// Angle between the view and the surface normal, degrees.
+    #[arg(long, default_value_t = 20.0)]
+    pub view_angle: f64,
+    /// Gaussian noise sigma, grey levels.
+    #[arg(long, default_value_t = 0.0)]
+    pub noise: f64,
+    /// Gaussian blur sigma, pixels.
+    #[arg(long, default_value_t = 0.0)]
+    pub blur: f64,
+    /// Real symbol width (the radius is `symbol-size / arc`).
+    #[arg(long, default_value_t = 10.0)]
+    pub symbol_size: f64,
+    /// Image width and height in pixels.
+    #[arg(long, default_value_t = 480)]
+    pub size: u32,
+    /// Seed of the degradations.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output PNG (the ground truth goes to OUT.json).
+    #[arg(long)]
+    pub out: PathBuf,
+}
+
+/// `imsynth dmc read`.
+#[derive(Debug, Args)]
+pub struct DmcReadArgs {
+    /// The image (PNG).
+    pub image: PathBuf,
+    /// Radius of the surface (needed for cylinders and spheres).
+    #[arg(long)]
+    pub radius: Option<f64>,
+    /// Real symbol width, same unit as the radius.
+    #[arg(long)]
+    pub symbol_size: f64,
+    /// Surface model.
+    #[arg(long, value_enum, default_value_t = DmcReadSurfaceArg::Auto)]
+    pub surface: DmcReadSurfaceArg,
+    /// Print everything the reader found as JSON instead of the text.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the predicted grid and the detected modules over the image to this PNG.
+    #[arg(long, value_name = "OUT.png")]
+    pub debug: Option<PathBuf>,
 }
 
 /// `imsynth deform`.

@@ -58,7 +58,19 @@ pub fn exit_status(error: &Error) -> ExitStatus {
         Error::Obj(ObjError::Io(_)) => ExitStatus::Io,
         Error::Obj(_) => ExitStatus::DataError,
         Error::Vk(e) => vk_exit_status(e),
+        Error::Dmc(e) => dmc_exit_status(e),
         Error::Internal(_) => ExitStatus::Internal,
+    }
+}
+
+/// Exit code of a Data Matrix error: options out of range or text that cannot be encoded 2,
+/// the renderer failing 70, anything the reader did not find or decode 65.
+fn dmc_exit_status(e: &imsynth_kernel::dmc::DmcError) -> ExitStatus {
+    use imsynth_kernel::dmc::DmcError as D;
+    match e {
+        D::EmptyText | D::TextTooLong { .. } | D::InvalidParameter { .. } => ExitStatus::Usage,
+        D::Render(_) => ExitStatus::Internal,
+        _ => ExitStatus::DataError,
     }
 }
 
