@@ -4,9 +4,10 @@
 //! # Float channels (`R G B A Z normal.X normal.Y normal.Z`)
 //! For a pixel with values `a` (first image) and `b` (second, the reference):
 //! - the *error* is `0` when `a == b` (this includes `+inf == +inf`, the depth of a background
-//!   pixel in both) or both are NaN; `+inf` when exactly one is non-finite, or they are
-//!   infinities of opposite sign (a *non-finite mismatch*, e.g. NaN against a number); else
-//!   `|a - b|` computed in `f64`;
+//!   pixel in both); `+inf` when one is NaN (NaN against NaN too: a renderer must never write
+//!   NaN, so two images that both hold one are not "equal" there, unless the tolerances say
+//!   [`Tolerances::with_nan_equal`]), when exactly one is non-finite, or they are infinities of
+//!   opposite sign (a *non-finite mismatch*); else `|a - b|` computed in `f64`;
 //! - the pixel is *over tolerance* `t` when the error exceeds `t * max(1, |b|)` (absolute below
 //!   magnitude 1, relative above: colour and normals in [0, 1] are compared absolutely, depth
 //!   relatively) — a non-finite mismatch always is.
@@ -178,9 +179,13 @@ pub struct ToleranceError {
     pub reason: String,
 }
 
-/// The tolerance of each float channel (integer channels are always exact).
+/// The tolerance of each float channel (integer channels are always exact), and whether NaN
+/// equals NaN (module docs; not by default).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Tolerances([f64; 8]);
+pub struct Tolerances {
+    channels: [f64; 8],
+    nan_equal: bool,
+}
 
 impl Default for Tolerances {
     /// [`DEFAULT_TOLERANCE`] everywhere.
@@ -193,13 +198,32 @@ impl Tolerances {
     /// The same tolerance `t` for every float channel (not checked).
     #[must_use]
     pub const fn uniform(t: f64) -> Self {
-        Self([t; 8])
+        Self {
+            channels: [t; 8],
+            nan_equal: false,
+        }
+    }
+
+    /// The same tolerances, with NaN against NaN counted as equal (`yes`) or as a non-finite
+    /// mismatch (the default).
+    #[must_use]
+    pub const fn with_nan_equal(self, yes: bool) -> Self {
+        Self {
+            nan_equal: yes,
+            ..self
+        }
+    }
+
+    /// Whether NaN against NaN is equal.
+    #[must_use]
+    pub const fn nan_equal(&self) -> bool {
+        self.nan_equal
     }
 
     /// The tolerance of `channel`; `None` for the exact integer channels.
     #[must_use]
     pub fn get(&self, channel: Channel) -> Option<f64> {
-        channel.float_index().map(|i| self.0[i])
+        channel.float_index().map(|i| self.channels[i])
     }
 
     /// Sets the tolerance of float channel `channel` to `t`.
@@ -217,16 +241,17 @@ impl Tolerances {
         if !(t.is_finite() && t >= 0.0) {
             return Err(bad(&format!("must be a finite number >= 0, got {t}")));
         }
-        self.0[i] = t;
+        self.channels[i] = t;
         Ok(())
     }
 }
 
-/// The error between samples `a` and `b` (module docs): 0 when equal or both NaN, `+inf` for
-/// a non-finite mismatch, else `|a - b|` in f64.
+/// The error between samples `a` and `b` (module docs): 0 when equal (or both NaN when
+/// `nan_equal`), `+inf` for a non-finite mismatch (NaN against anything, by default), else
+/// `|a - b|` in f64.
 #[must_use]
-pub fn sample_error(a: f32, b: f32) -> f64 {
-    if a == b || (a.is_nan() && b.is_nan()) {
+pub fn sample_error(a: f32, b: f32, nan_equal: bool) -> f64 {
+    if a == b || (nan_equal && a.is_nan() && b.is_nan()) {
         0.0
     } else if !(a.is_finite() && b.is_finite()) {
         f64::INFINITY
@@ -410,14 +435,20 @@ fn peak(channel: Channel, a: &Framebuffer, b: &Framebuffer) -> f64 {
     }
 }
 
-fn float_stats(channel: Channel, a: &Framebuffer, b: &Framebuffer, t: f64) -> FloatStats {
+fn float_stats(
+    channel: Channel,
+    a: &Framebuffer,
+    b: &Framebuffer,
+    t: f64,
+    nan_equal: bool,
+) -> FloatStats {
     let n = a.len();
     let (mut sum, mut sum_sq, mut counted) = (0.0, 0.0, 0_u64);
     let (mut max_abs, mut max_at) = (0.0_f64, None);
     let (mut over, mut non_finite) = (0_u64, 0_u64);
     for i in 0..n {
         let bv = channel.float(b, i);
-        let e = sample_error(channel.float(a, i), bv);
+        let e = sample_error(channel.float(a, i), bv, nan_equal);
         if e.is_infinite() {
             non_finite += 1;
         } else {
@@ -488,7 +519,9 @@ pub fn compare(
         .map(|&channel| ChannelDiff {
             channel,
             stats: match tolerances.get(channel) {
-                Some(t) => ChannelStats::Float(float_stats(channel, a, b, t)),
+                Some(t) => {
+                    ChannelStats::Float(float_stats(channel, a, b, t, tolerances.nan_equal()))
+                }
                 None => ChannelStats::Uint(uint_stats(channel, a, b)),
             },
         })
@@ -531,7 +564,7 @@ pub fn heat_map(
             let over = match tolerances.get(channel) {
                 Some(t) => {
                     let bv = channel.float(b, i);
-                    let e = sample_error(channel.float(a, i), bv);
+                    let e = sample_error(channel.float(a, i), bv, tolerances.nan_equal());
                     error[i] = error[i].max(e as f32);
                     over_tolerance(e, bv, t)
                 }
@@ -660,12 +693,14 @@ mod tests {
 
     #[test]
     fn infinities_equal_nan_against_number_differs() {
-        assert_eq!(sample_error(f32::INFINITY, f32::INFINITY), 0.0);
-        assert_eq!(sample_error(f32::NAN, f32::NAN), 0.0);
-        assert_eq!(sample_error(f32::NAN, 1.0), f64::INFINITY);
-        assert_eq!(sample_error(f32::INFINITY, 1.0), f64::INFINITY);
+        assert_eq!(sample_error(f32::INFINITY, f32::INFINITY, false), 0.0);
+        assert_eq!(sample_error(f32::NAN, f32::NAN, false), f64::INFINITY);
+        assert_eq!(sample_error(f32::NAN, f32::NAN, true), 0.0);
+        assert_eq!(sample_error(f32::NAN, 1.0, true), f64::INFINITY);
+        assert_eq!(sample_error(f32::NAN, 1.0, false), f64::INFINITY);
+        assert_eq!(sample_error(f32::INFINITY, 1.0, false), f64::INFINITY);
         assert_eq!(
-            sample_error(f32::INFINITY, f32::NEG_INFINITY),
+            sample_error(f32::INFINITY, f32::NEG_INFINITY, false),
             f64::INFINITY
         );
         assert!(over_tolerance(f64::INFINITY, 1.0, 1.0));

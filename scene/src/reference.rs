@@ -23,15 +23,20 @@
 //! [`COLOR_TOLERANCE`], normals within [`NORMAL_TOLERANCE`], depth within [`DEPTH_TOLERANCE`]
 //! (each relative to the reference value above magnitude 1, absolute below; `+inf == +inf`).
 //! [`reference_tolerances`] refuses any override above [`MAX_TOLERANCE`], so a reference test
-//! cannot be quietly loosened. A missing reference fails unless updating.
+//! cannot be quietly loosened. A missing reference fails unless updating, and so does a
+//! reference rendered from another version of its scene file (the EXR's `imsynth.scene_hash`
+//! is not the file's): the image may still match, but it no longer says what the scene shows.
+//! An index without scenes is an error: a check of nothing must not pass.
 //!
 //! On failure the current image (`<name>.exr` and `.png`), the reference's PNG
 //! (`<name>.reference.png`) and the heat maps (`<name>.heat.exr`, `<name>.heat.png`) are
 //! written to the failures folder (by default `target/reference-failures/`, ignored by git);
 //! a scene that passes removes its stale failure files.
 //!
-//! Updating rewrites the references (atomically) and is refused for the CPU backend: references
-//! come from the GPU path. A normal check never writes into the reference folder.
+//! Updating rewrites the references (atomically) and is refused for the CPU backend (references
+//! come from the GPU path) and under CI ([`CI_VARIABLE`] set to anything but empty, `0` or
+//! `false`): a failing reference in CI is a finding, never something to regenerate. A normal
+//! check never writes into the reference folder.
 
 use std::collections::{BTreeMap, HashSet};
 use std::path::{Path, PathBuf};
@@ -61,6 +66,25 @@ pub const NORMAL_TOLERANCE: f64 = 2e-5;
 pub const DEPTH_TOLERANCE: f64 = 1e-5;
 /// The largest tolerance an index entry may ask for.
 pub const MAX_TOLERANCE: f64 = 1e-4;
+/// The environment variable CI services set (`CI=true`): updating references is refused while
+/// it is set.
+pub const CI_VARIABLE: &str = "CI";
+
+/// Refuses an update under CI: `ci` is the value of [`CI_VARIABLE`] (`None` when unset); any
+/// value but empty, `0` and `false` (ASCII case ignored) means CI.
+///
+/// # Errors
+/// [`Error::Request`] (exit 2) naming the variable and its value.
+pub fn refuse_update_under_ci(ci: Option<&str>) -> Result<(), Error> {
+    match ci.map(str::trim) {
+        None | Some("" | "0") => Ok(()),
+        Some(v) if v.eq_ignore_ascii_case("false") => Ok(()),
+        Some(v) => Err(Error::Request(format!(
+            "{CI_VARIABLE}={v}: references are never updated under CI; run --update on a \
+             developer machine and commit the new references with the change that explains them"
+        ))),
+    }
+}
 
 /// `index.toml`.
 #[derive(Debug, Deserialize)]
@@ -212,6 +236,13 @@ pub fn load_index(dir: &Path) -> Result<Vec<ReferenceScene>, Error> {
         field: String::new(),
         message: e.message().to_string(),
     })?;
+    if index.scene.is_empty() {
+        return Err(index_error(
+            &file,
+            "scene".into(),
+            "no [[scene]] entries: a reference set must check at least one scene".into(),
+        ));
+    }
     let mut seen = HashSet::new();
     let mut out = Vec::with_capacity(index.scene.len());
     for (i, e) in index.scene.into_iter().enumerate() {
@@ -254,6 +285,9 @@ pub enum Outcome {
     Missing,
     /// The reference EXR cannot be read.
     Unreadable(String),
+    /// The reference was rendered from another version of the scene file (the message says
+    /// which hashes).
+    SceneChanged(String),
     /// The reference was rewritten.
     Updated(PathBuf),
 }
@@ -275,7 +309,7 @@ pub struct SceneResult {
     pub backend: Backend,
     /// What happened.
     pub outcome: Outcome,
-    /// Non-fatal notes (scene warnings, a scene file changed since its reference).
+    /// Non-fatal notes (scene warnings).
     pub warnings: Vec<String>,
 }
 
@@ -348,6 +382,9 @@ pub fn run(
                 .into(),
         ));
     }
+    if options.update {
+        refuse_update_under_ci(std::env::var(CI_VARIABLE).ok().as_deref())?;
+    }
     let renderers = Renderers::new(ctx);
     let mut results = Vec::with_capacity(scenes.len());
     for scene in scenes {
@@ -366,7 +403,7 @@ pub fn run(
             backend.name()
         ));
         let loaded = load_scene(&scene.scene, &Overrides::default())?;
-        let mut warnings = loaded.warnings.clone();
+        let warnings = loaded.warnings.clone();
         if scene.frame >= loaded.animation.clock.frames {
             return Err(index_error(
                 &dir.join("index.toml"),
@@ -397,13 +434,16 @@ pub fn run(
         } else {
             match read_exr(&scene.exr) {
                 Err(e) => Outcome::Unreadable(e.to_string()),
-                Ok(reference) => {
+                Ok(reference) => 'checked: {
                     let hash = format!("fnv1a64:{:016x}", loaded.source_hash);
-                    if reference.attributes.get(ATTR_SCENE_HASH) != Some(&hash) {
-                        warnings.push(format!(
-                            "the reference was rendered from another version of {} \
-                             (run --update if the change is intended)",
-                            scene.scene.display()
+                    let stored = reference.attributes.get(ATTR_SCENE_HASH);
+                    if stored != Some(&hash) {
+                        break 'checked Outcome::SceneChanged(format!(
+                            "the reference was rendered from another version of {} (its \
+                             {ATTR_SCENE_HASH} is {}, the file's {hash}); run --update if the \
+                             change is intended",
+                            scene.scene.display(),
+                            stored.map_or("missing", String::as_str)
                         ));
                     }
                     let r = &reference.framebuffer;
@@ -471,6 +511,28 @@ mod tests {
         let r = load_index(&dir);
         std::fs::remove_dir_all(&dir).unwrap();
         r
+    }
+
+    #[test]
+    fn updates_are_refused_under_ci() {
+        for ci in [None, Some(""), Some("0"), Some("false"), Some("FALSE")] {
+            assert!(refuse_update_under_ci(ci).is_ok(), "{ci:?}");
+        }
+        for ci in ["true", "1", "yes", "TRUE"] {
+            let e = refuse_update_under_ci(Some(ci)).unwrap_err();
+            assert!(matches!(e, Error::Request(_)), "{e}");
+            assert!(e.to_string().contains(&format!("CI={ci}")), "{e}");
+        }
+    }
+
+    /// Issue 11 item 13: `--check` of an index without scenes passed ("checked 0 scenes").
+    #[test]
+    fn an_index_without_scenes_is_an_error() {
+        for (i, text) in ["", "# nothing\n", "scene = []\n"].iter().enumerate() {
+            let e = index_in(&format!("empty{i}"), text).unwrap_err();
+            assert!(matches!(e, Error::Scene(_)), "{e}");
+            assert!(e.to_string().contains("no [[scene]] entries"), "{e}");
+        }
     }
 
     #[test]

@@ -5,14 +5,14 @@
 
 use glam::{DVec3, Vec3};
 use imsynth_kernel::deform::barr::{Bend, Taper, Twist};
+use imsynth_kernel::deform::gpu::GpuStack;
 use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, ResolvedStack};
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, Mesh};
+use imsynth_kernel::place::place_object;
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::scene::ShadingMode;
-use imsynth_kernel::deform::gpu::GpuStack;
-use imsynth_kernel::gpu_scene::prepare::prepare;
-use imsynth_kernel::place::place_object;
 use imsynth_tests::{
     assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
     perspective_camera, scene_with,

@@ -91,7 +91,13 @@ fn encode(jobs: &[(usize, ResolvedStack)], deform: bool) -> (GpuStack, Vec<std::
     let mut gpu = GpuStack::default();
     let records = jobs
         .iter()
-        .map(|(_, s)| if deform { gpu.push(s).expect("encodable") } else { 0..0 })
+        .map(|(_, s)| {
+            if deform {
+                gpu.push(s).expect("encodable")
+            } else {
+                0..0
+            }
+        })
         .collect();
     (gpu, records)
 }
@@ -139,7 +145,12 @@ fn gpu(ctx: &Context, scene: &Scene, frames: &[(&[(usize, ResolvedStack)], bool)
     let objects: Vec<_> = frames[0]
         .0
         .iter()
-        .map(|(i, _)| (place_object(scene, *i).expect("placement"), &scene.objects[*i].mesh))
+        .map(|(i, _)| {
+            (
+                place_object(scene, *i).expect("placement"),
+                &scene.objects[*i].mesh,
+            )
+        })
         .collect();
     let deformed = DeformedObjects::upload(ctx, &objects).expect("upload deformed objects");
     frames
@@ -153,7 +164,10 @@ fn gpu(ctx: &Context, scene: &Scene, frames: &[(&[(usize, ResolvedStack)], bool)
                 .expect("record");
             batch.submit().expect("submit");
             Placed {
-                positions: buffers.positions.read(p.positions.len()).expect("positions"),
+                positions: buffers
+                    .positions
+                    .read(p.positions.len())
+                    .expect("positions"),
                 normals: buffers.normals.read(p.normals.len()).expect("normals"),
                 tris: buffers.tris.read(p.tris.len()).expect("tris"),
                 non_finite: deformed.non_finite().expect("flags"),
@@ -187,7 +201,10 @@ fn placement_alone_matches_the_twin() {
     assert!(max_error(&gpu.normals, &cpu.normals) <= ulp4);
     assert!(max_error(&face_normals(&gpu.tris), &face_normals(&cpu.tris)) <= ulp4);
     for (g, c) in gpu.tris.iter().zip(&cpu.tris) {
-        assert_eq!((g.material, g.object, g.shading), (c.material, c.object, c.shading));
+        assert_eq!(
+            (g.material, g.object, g.shading),
+            (c.material, c.object, c.shading)
+        );
     }
     // Placed, the undeformed vertices are prepare's (f64) world arrays up to f32 rounding; the
     // slab, not deformed, is untouched.

@@ -1,15 +1,18 @@
 //! The reference set in tests/reference (DESIGN §9) on lavapipe, validation on: every scene
 //! re-rendered by its renderer matches its reference EXR (integer channels exactly, float
 //! channels within imsynth_scene::reference's tolerances); a perturbed reference fails and leaves
-//! the current image and heat maps in the failures folder; a missing reference fails; the CPU
-//! backend never updates references. `IMSYNTH_UPDATE_REFERENCE=1` rewrites the references and
-//! the texture (never done by a normal run).
+//! the current image and heat maps in the failures folder; a missing reference fails; a
+//! reference rendered from another version of its scene file fails; neither the CPU backend
+//! nor a run under CI (`CI=true`) ever updates references. `IMSYNTH_UPDATE_REFERENCE=1`
+//! rewrites the references and the texture (never done by a normal run, refused under CI).
 
 use std::path::{Path, PathBuf};
 
 use imsynth_scene::diff::{Channel, ChannelStats, FirstDifference, Pixel};
 use imsynth_scene::io::exr::{read_exr, write_exr, ExrMetadata};
-use imsynth_scene::reference::{run, Outcome, RunOptions, INDEX_FILE};
+use imsynth_scene::reference::{
+    refuse_update_under_ci, run, Outcome, RunOptions, CI_VARIABLE, INDEX_FILE,
+};
 use imsynth_scene::render::Backend;
 use imsynth_vk::{Context, ContextOptions, Validation};
 
@@ -17,8 +20,17 @@ fn reference_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("reference")
 }
 
+/// Whether `IMSYNTH_UPDATE_REFERENCE=1` asks to rewrite the references; panics under CI, where
+/// a reference is never regenerated.
 fn updating() -> bool {
-    std::env::var("IMSYNTH_UPDATE_REFERENCE").is_ok_and(|v| v == "1")
+    let asked = std::env::var("IMSYNTH_UPDATE_REFERENCE").is_ok_and(|v| v == "1");
+    if asked {
+        let ci = std::env::var(CI_VARIABLE).ok();
+        if let Err(e) = refuse_update_under_ci(ci.as_deref()) {
+            panic!("IMSYNTH_UPDATE_REFERENCE=1: {e}");
+        }
+    }
+    asked
 }
 
 /// A context with the standard validation layer on the device of `IMSYNTH_DEVICE` (lavapipe in
@@ -106,10 +118,24 @@ fn reference_set_matches_on_lavapipe() {
 }
 
 /// A one-scene reference set in `dir` pointing at the real scene `name`, with its reference
-/// copied and `edit`ed.
+/// copied and `edit`ed, stamped with the scene file's hash.
 fn one_scene_set(
     dir: &Path,
     name: &str,
+    edit: impl FnOnce(&mut imsynth_kernel::framebuffer::Framebuffer),
+) {
+    let scene = reference_dir().join(format!("{name}.toml"));
+    let hash = imsynth_scene::format::load_scene(&scene, &Default::default())
+        .unwrap()
+        .source_hash;
+    one_scene_set_with_hash(dir, name, hash, edit);
+}
+
+/// As [`one_scene_set`], with the reference stamped with `scene_hash`.
+fn one_scene_set_with_hash(
+    dir: &Path,
+    name: &str,
+    scene_hash: u64,
     edit: impl FnOnce(&mut imsynth_kernel::framebuffer::Framebuffer),
 ) {
     let scene = reference_dir().join(format!("{name}.toml"));
@@ -123,7 +149,7 @@ fn one_scene_set(
     let meta = ExrMetadata {
         device: "test".into(),
         driver: "test".into(),
-        scene_hash: 0,
+        scene_hash,
         version: "0".into(),
     };
     write_exr(
@@ -187,16 +213,34 @@ fn perturbed_reference_fails_and_writes_current_image_and_heat_maps() {
         assert!(written.contains(&failures.join(file)), "{file} not written");
         assert!(failures.join(file).exists(), "{file} missing");
     }
-    // The scene file's hash differs from the doctored reference's (0): a warning.
-    assert!(
-        results[0]
-            .warnings
-            .iter()
-            .any(|w| w.contains("another version")),
-        "{:?}",
-        results[0].warnings
-    );
     assert_validation_clean(&ctx);
+}
+
+/// A reference rendered from another version of its scene file fails the check, even with
+/// the image untouched (issue 19 item 7: it used to be a warning).
+#[test]
+fn a_changed_scene_file_fails_the_check() {
+    let dir = scratch("changed");
+    one_scene_set_with_hash(&dir, "isometric", 0x1234, |_| {});
+    let opts = RunOptions {
+        update: false,
+        backend: Some(Backend::Cpu),
+        ..options(&dir.join("failures"))
+    };
+    let results = run(&dir, None, &opts, |_| {}).unwrap();
+    let Outcome::SceneChanged(message) = &results[0].outcome else {
+        panic!("expected SceneChanged, got {:?}", results[0].outcome)
+    };
+    assert!(results[0].outcome.is_failure());
+    assert!(message.contains("0000000000001234"), "{message}");
+    // The same reference with the file's own hash passes: only the hash made it fail.
+    one_scene_set(&dir, "isometric", |_| {});
+    let results = run(&dir, None, &opts, |_| {}).unwrap();
+    assert!(
+        matches!(results[0].outcome, Outcome::Passed(_)),
+        "{:?}",
+        results[0].outcome
+    );
 }
 
 #[test]

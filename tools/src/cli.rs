@@ -358,6 +358,11 @@ pub struct DiffArgs {
     /// Print the report as JSON (schema: `imsynth::commands::diff`) instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Count NaN against NaN as equal (by default it is a non-finite mismatch: a renderer
+    /// never writes NaN, so both images holding one at a pixel is a difference from a clean
+    /// image, not agreement).
+    #[arg(long)]
+    pub nan_equal: bool,
 }
 
 /// `imsynth reference`.

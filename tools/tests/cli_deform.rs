@@ -710,7 +710,11 @@ fn a_non_finite_deformed_position_fails_the_render() {
          f = { shape = \"polynomial\", coefficients = [1, 0, 1e36] }\ng = 1\n",
     );
     let out = dir.join("o.exr");
-    for extra in [&["--backend", "gpu"][..], &["--gpu-from", "clip"], &["--backend", "cpu"]] {
+    for extra in [
+        &["--backend", "gpu"][..],
+        &["--gpu-from", "clip"],
+        &["--backend", "cpu"],
+    ] {
         let mut args = vec!["render", &scene, "--width", "32", "--height", "24", "--out"];
         let out_s = s(&out);
         args.push(&out_s);

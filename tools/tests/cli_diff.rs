@@ -160,6 +160,32 @@ fn nan_against_a_number_differs() {
     assert_eq!(n["max_abs"], Value::Null, "infinite error is null in JSON");
 }
 
+/// NaN in a colour channel of both images is a difference (issue 19 item 6), unless
+/// `--nan-equal` asks otherwise.
+#[test]
+fn nan_against_nan_differs_unless_asked_otherwise() {
+    let dir = scratch("nan-nan");
+    let mut nan = image();
+    nan.color[7][1] = f32::NAN;
+    let a = save(&dir, "a.exr", &nan);
+    let b = save(&dir, "b.exr", &nan);
+    let (code, report) = json(&["diff", &a, &b]);
+    assert_eq!(code, 1, "{report}");
+    let g = channel(&report, "G");
+    assert_eq!(g["passes"], false);
+    assert_eq!(g["non_finite_mismatches"], 1);
+    assert_eq!(g["max_at"]["x"], 7, "the NaN pixel");
+    assert_eq!(channel(&report, "R")["passes"], true);
+    let (code, report) = json(&["diff", &a, &b, "--nan-equal"]);
+    assert_eq!(code, 0, "{report}");
+    assert_eq!(channel(&report, "G")["non_finite_mismatches"], 0);
+    let (code, _) = json(&["diff", &a, &save(&dir, "c.exr", &image()), "--nan-equal"]);
+    assert_eq!(
+        code, 1,
+        "NaN against a number still differs with --nan-equal"
+    );
+}
+
 #[test]
 fn mismatched_sizes_exit_1() {
     let dir = scratch("sizes");

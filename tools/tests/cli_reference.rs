@@ -1,5 +1,6 @@
 //! `imsynth reference`: a passing check exits 0, a failing one 1 with the failure files named,
-//! updating from the CPU backend is refused (2), a missing set is an I/O error (74).
+//! updating from the CPU backend or under CI (`CI=true`) is refused (2) and writes nothing, a
+//! missing set is an I/O error (74), a set without scenes is bad data (65).
 
 mod common;
 
@@ -43,12 +44,19 @@ fn failing_check_exits_1_and_names_the_failure_files() {
         scene.display()
     );
     std::fs::write(dir.join("index.toml"), index).unwrap();
-    // The reference of another scene: same size, different picture.
-    std::fs::copy(
-        reference_dir().join("cabinet.exr"),
-        dir.join("cavalier.exr"),
-    )
-    .unwrap();
+    // The reference of another scene: same size, different picture, stamped with this
+    // scene file's hash (a changed scene file fails on its own, before the pixels).
+    let other = imsynth_scene::io::exr::read_exr(&reference_dir().join("cabinet.exr")).unwrap();
+    let meta = imsynth_scene::io::exr::ExrMetadata {
+        device: "test".into(),
+        driver: "test".into(),
+        scene_hash: imsynth_scene::format::load_scene(&scene, &Default::default())
+            .unwrap()
+            .source_hash,
+        version: "0".into(),
+    };
+    imsynth_scene::io::exr::write_exr(&dir.join("cavalier.exr"), &other.framebuffer, &meta)
+        .unwrap();
     let failures = dir.join("failures");
     let args = [
         "reference",
@@ -82,7 +90,7 @@ fn update_from_cpu_is_refused_and_missing_set_is_74() {
         "--dir",
         &s(&dir),
     ];
-    assert_fails(&imsynth(&args, &[]), 2, &["CPU backend"]);
+    assert_fails(&imsynth(&args, &[("CI", "")]), 2, &["CPU backend"]);
     let missing = dir.join("nothing");
     assert_fails(
         &imsynth(&["reference", "--check", "--dir", &s(&missing)], &[]),
@@ -117,4 +125,37 @@ fn frame_past_the_scene_clock_is_an_index_error() {
             "frame 9 is past the 4 frame(s)",
         ],
     );
+}
+
+#[test]
+fn update_under_ci_is_refused_and_writes_nothing() {
+    let dir = common::scratch("cli_reference", "ci");
+    let scene = reference_dir().join("cabinet.toml");
+    let index = format!(
+        "[[scene]]\nname = \"cabinet\"\nscene = '{}'\n",
+        scene.display()
+    );
+    std::fs::write(dir.join("index.toml"), index).unwrap();
+    let args = ["reference", "--update", "--dir", &s(&dir)];
+    for ci in ["true", "1"] {
+        assert_fails(
+            &imsynth(&args, &[("CI", ci), ("IMSYNTH_VALIDATION", "1")]),
+            2,
+            &[&format!("CI={ci}"), "never updated under CI"],
+        );
+        assert!(
+            !dir.join("cabinet.exr").exists(),
+            "CI={ci} wrote a reference"
+        );
+    }
+}
+
+/// Issue 11 item 13: a check of an index without scenes passed with "checked 0 scenes".
+#[test]
+fn check_of_an_index_without_scenes_fails() {
+    let dir = common::scratch("cli_reference", "empty");
+    std::fs::write(dir.join("index.toml"), "# no scenes yet\n").unwrap();
+    let run = imsynth(&["reference", "--check", "--dir", &s(&dir)], &[]);
+    assert_fails(&run, 65, &["index.toml", "no [[scene]] entries"]);
+    assert!(!run.stdout.contains("checked 0 scenes"), "{}", run.stdout);
 }

@@ -87,7 +87,7 @@ fn chosen_channels(given: &[Channel]) -> Vec<Channel> {
 
 /// The tolerances of `--tolerance` over the defaults.
 fn tolerances(args: &DiffArgs) -> Result<Tolerances, Error> {
-    let mut t = Tolerances::default();
+    let mut t = Tolerances::default().with_nan_equal(args.nan_equal);
     for arg in &args.tolerances {
         for &c in &arg.channels {
             t.set(c, arg.value)

@@ -71,7 +71,7 @@ fn report(r: &SceneResult) -> Vec<String> {
             "MISSING {what}: no reference {} (create it with --update)",
             r.scene.exr.display()
         )],
-        Outcome::Unreadable(e) => vec![format!("FAIL    {what}: {e}")],
+        Outcome::Unreadable(e) | Outcome::SceneChanged(e) => vec![format!("FAIL    {what}: {e}")],
         Outcome::ShapeMismatch(m, files) => {
             vec![format!("FAIL    {what}: {m}"), written(files)]
         }
