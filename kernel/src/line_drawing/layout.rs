@@ -288,8 +288,8 @@ pub struct GpuLinePrim {
     pub depth: [f32; 2],
     /// Arc length at `t = 0`, dash period, dash length (pixels).
     pub dash: [f32; 3],
-    /// Padding.
-    pub pad: u32,
+    /// `1 / period` (the shader multiplies instead of dividing).
+    pub inv_period: f32,
 }
 
 /// Push constants of the line raster (32 bytes).
@@ -304,8 +304,9 @@ pub struct RasterPush {
     pub first: u32,
     /// Number of primitives.
     pub count: u32,
-    /// Relative depth tolerance of the depth test.
-    pub depth_bias: f32,
+    /// `1 + tolerance` of the depth test: a line point passes where its depth is at most the
+    /// z-buffer's times this.
+    pub depth_scale: f32,
     /// 1 for a parallel projection (depth is view depth), 0 for perspective (depth is 1/w).
     pub parallel: u32,
     /// Invocations per dispatch row.

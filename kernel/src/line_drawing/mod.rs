@@ -18,18 +18,30 @@
 //! written here as its CPU twin.
 
 pub mod adjacency;
+pub mod chain;
 pub mod classify;
 pub mod detmath;
 pub mod layout;
+pub mod project;
+pub mod raster;
+pub mod style;
+pub mod svg;
 pub mod virtual_light;
+pub mod visibility;
 
 use glam::Vec3;
 
+use crate::framebuffer::Framebuffer;
 use crate::scene::{Scene, SceneError};
 use adjacency::{Adjacency, NONE};
+use chain::{Chain, Continuation, QiPieces, WholeEdges};
 use classify::ClassifyInputs;
-use layout::{GpuEdge, GpuFace, GpuLineObject, GpuVirtualLight};
+use layout::{edge_word, GpuEdge, GpuFace, GpuLineObject, GpuVirtualLight};
+use project::Projection;
+use raster::{LineImage, LineStyle, Mode, Primitives};
+use style::Style;
 use virtual_light::{LightFrame, LineConfig};
+use visibility::{GridSize, Pieces, Visibility};
 
 /// What went wrong in a line drawing, with the element or field it concerns.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
@@ -322,6 +334,231 @@ impl LineDrawing {
             eye: frame.eye,
         }
     }
+}
+
+/// How a frame is drawn.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DrawOptions {
+    /// Visualisation mode (thesis 3.5, modes 1-3).
+    pub mode: Mode,
+    /// Result style.
+    pub style: Style,
+    /// Stroke widths, colours, caps and joins.
+    pub line: LineStyle,
+    /// Spatial grid of the visibility pass.
+    pub grid: GridSize,
+    /// Interior or exterior continuation of chains.
+    pub continuation: Continuation,
+    /// Background of the wireframe and sketch styles.
+    pub paper: [f32; 4],
+}
+
+impl Default for DrawOptions {
+    fn default() -> Self {
+        Self {
+            mode: Mode::Quantitative,
+            style: Style::Flat,
+            line: LineStyle::default(),
+            grid: GridSize::Auto,
+            continuation: Continuation::Exterior,
+            paper: [1.0, 1.0, 1.0, 1.0],
+        }
+    }
+}
+
+/// A frame's sketches: the classification words, the visibility inputs and pieces (mode 1),
+/// and the chains.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sketch {
+    /// The frame's projection.
+    pub projection: Projection,
+    /// Edge words of the classification.
+    pub edge_words: Vec<u32>,
+    /// Face words.
+    pub face_words: Vec<u32>,
+    /// Sketch edges in integer coordinates with their grid (mode 1).
+    pub visibility: Option<Visibility>,
+    /// Their pieces, once computed (by the CPU twin or the GPU).
+    pub pieces: Option<Pieces>,
+    /// The chains.
+    pub chains: Vec<Chain>,
+}
+
+impl Sketch {
+    /// Everything that follows the classification of `frame`, except the pieces: the
+    /// visibility inputs when the mode needs them, and the chains.
+    ///
+    /// # Errors
+    /// Sizes past `u32` indices.
+    pub fn new(
+        drawing: &LineDrawing,
+        frame: &Frame,
+        edge_words: Vec<u32>,
+        face_words: Vec<u32>,
+        options: &DrawOptions,
+    ) -> Result<Self, LineDrawingError> {
+        let projection = Projection::new(frame);
+        let visibility = if options.mode == Mode::Quantitative && options.style != Style::Wireframe
+        {
+            Some(Visibility::new(
+                drawing,
+                &projection,
+                &edge_words,
+                options.grid,
+            )?)
+        } else {
+            None
+        };
+        let chains = chain::build(
+            drawing,
+            &edge_words,
+            &face_words,
+            &projection,
+            options.continuation,
+        );
+        Ok(Self {
+            projection,
+            edge_words,
+            face_words,
+            visibility,
+            pieces: None,
+            chains,
+        })
+    }
+
+    /// Number of sketch edges (a scene without any deserves a warning).
+    #[must_use]
+    pub fn sketch_count(&self) -> usize {
+        self.edge_words
+            .iter()
+            .filter(|w| *w & edge_word::SKETCH != 0)
+            .count()
+    }
+
+    /// The primitives of the strokes for `options` (mode 1 needs the pieces).
+    #[must_use]
+    pub fn primitives(&self, drawing: &LineDrawing, options: &DrawOptions) -> Primitives {
+        let (p, words) = (&self.projection, &self.edge_words);
+        if options.style == Style::Wireframe {
+            let all: Vec<u32> = (0..drawing.edges().len() as u32).collect();
+            return raster::edge_primitives(drawing, words, p, &all, &options.line, false);
+        }
+        match (options.mode, &self.visibility, &self.pieces) {
+            (Mode::Edges, _, _) => {
+                let sketch: Vec<u32> = (0..words.len() as u32)
+                    .filter(|&e| words[e as usize] & edge_word::SKETCH != 0)
+                    .collect();
+                raster::edge_primitives(drawing, words, p, &sketch, &options.line, true)
+            }
+            (Mode::Quantitative, Some(visibility), Some(pieces)) => {
+                let qi = QiPieces { visibility, pieces };
+                raster::chain_primitives(
+                    drawing,
+                    words,
+                    p,
+                    &self.chains,
+                    &qi,
+                    &options.line,
+                    options.mode,
+                )
+            }
+            _ => {
+                let whole = WholeEdges {
+                    projection: p,
+                    drawing,
+                };
+                raster::chain_primitives(
+                    drawing,
+                    words,
+                    p,
+                    &self.chains,
+                    &whole,
+                    &options.line,
+                    options.mode,
+                )
+            }
+        }
+    }
+
+    /// The chains as polylines (with their visibility when the pieces are known).
+    #[must_use]
+    pub fn polylines(&self, drawing: &LineDrawing) -> Vec<svg::Polyline> {
+        let (p, words) = (&self.projection, &self.edge_words);
+        match (&self.visibility, &self.pieces) {
+            (Some(visibility), Some(pieces)) => svg::polylines(
+                drawing,
+                words,
+                p,
+                &self.chains,
+                &QiPieces { visibility, pieces },
+            ),
+            _ => svg::polylines(
+                drawing,
+                words,
+                p,
+                &self.chains,
+                &WholeEdges {
+                    projection: p,
+                    drawing,
+                },
+            ),
+        }
+    }
+}
+
+/// A frame drawn by the CPU references.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Drawn {
+    /// Sketches, pieces and chains.
+    pub sketch: Sketch,
+    /// The strokes' primitives.
+    pub prims: Primitives,
+    /// The line image.
+    pub lines: LineImage,
+    /// The z-buffer's framebuffer of the styled scene.
+    pub framebuffer: Framebuffer,
+    /// The styled colour image.
+    pub image: Vec<[f32; 4]>,
+}
+
+/// Draws `scene` (of the drawing's topology) entirely with the CPU references: classification,
+/// visibility (mode 1), chains, the z-buffer of [`style::styled_scene`], the line raster and
+/// the style.
+///
+/// # Errors
+/// A scene of another topology, an invalid scene, sizes past `u32` indices.
+pub fn draw_cpu(
+    drawing: &LineDrawing,
+    scene: &Scene,
+    options: &DrawOptions,
+) -> Result<Drawn, LineDrawingError> {
+    let frame = drawing.frame(scene)?;
+    let (edge_words, face_words) = classify::classify(&drawing.classify_inputs(&frame));
+    let mut sketch = Sketch::new(drawing, &frame, edge_words, face_words, options)?;
+    if let Some(v) = &sketch.visibility {
+        sketch.pieces = Some(v.pieces(&v.count_events()));
+    }
+    let prims = sketch.primitives(drawing, options);
+    let styled = style::styled_scene(scene, options.style);
+    let framebuffer = crate::zbuffer::render(&styled)?;
+    let push = raster::raster_push(&prims, &options.line, scene.camera.parallel);
+    let lines = raster::raster(&prims, &push, &framebuffer.depth);
+    let image = style::compose(
+        options.style,
+        &framebuffer,
+        &lines,
+        &prims,
+        &style::palette(scene),
+        &style::TwoTone::from_scene(scene),
+        options.paper,
+    );
+    Ok(Drawn {
+        sketch,
+        prims,
+        lines,
+        framebuffer,
+        image,
+    })
 }
 
 /// A world position of `frame` by global vertex index.

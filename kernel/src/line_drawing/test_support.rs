@@ -1,12 +1,15 @@
 //! Scenes, cameras and random meshes for the line-drawing tests.
 
-use glam::{DMat4, DVec3, Vec3};
+use glam::{DMat4, DQuat, DVec3, Vec3};
 
+use super::classify::classify;
+use super::virtual_light::LineConfig;
+use super::{world_position, Frame, LineDrawing};
 use crate::frame::look_at;
-use crate::mesh::Mesh;
+use crate::mesh::{sphere, subdivided_cube, torus, Mesh};
 use crate::projection::{orthographic, perspective_fov};
 use crate::scene::{Camera, Object, Scene};
-use crate::shade::{Light, Material, ShadingMode};
+use crate::scene::{Light, Material, ShadingMode};
 
 /// A deterministic generator of values in `[0, 1)` (a linear congruential generator).
 pub struct Lcg(pub u64);
@@ -156,4 +159,40 @@ pub fn height_field(n: u32, rng: &mut Lcg, amplitude: f64) -> Mesh {
 /// Unnormalised face normal in `f64` of world corners.
 pub fn normal64(p: [DVec3; 3]) -> DVec3 {
     (p[1] - p[0]).cross(p[2] - p[0])
+}
+
+/// World corners of global face `f`.
+pub fn corners(drawing: &LineDrawing, frame: &Frame, f: u32) -> [DVec3; 3] {
+    drawing.faces()[f as usize]
+        .v
+        .map(|v| world_position(frame, v).as_dvec3())
+}
+
+/// A random rotation and a small translation.
+pub fn random_rigid(rng: &mut Lcg) -> DMat4 {
+    DMat4::from_rotation_translation(
+        DQuat::from_axis_angle(rng.unit(), rng.range(0.0, 6.0)),
+        rng.unit() * 0.3,
+    )
+}
+
+/// The drawing, frame and classification words of `scene`.
+pub fn classified(
+    scene: &Scene,
+    configs: &[LineConfig],
+) -> (LineDrawing, Frame, Vec<u32>, Vec<u32>) {
+    let drawing = LineDrawing::new(scene, configs).expect("drawing");
+    let frame = drawing.frame(scene).expect("frame");
+    let (edges, faces) = classify(&drawing.classify_inputs(&frame));
+    (drawing, frame, edges, faces)
+}
+
+/// A bumpy sphere, torus or box (by `case`).
+pub fn random_closed_mesh(case: usize, rng: &mut Lcg) -> Mesh {
+    let base = match case % 3 {
+        0 => sphere(DVec3::ZERO, 1.0, 12, 18).expect("sphere"),
+        1 => torus(DVec3::ZERO, 0.6, 1.4, 20, 10).expect("torus"),
+        _ => subdivided_cube(DVec3::ZERO, 1.6, 4, 5, 3).expect("cube"),
+    };
+    bumpy(&base, rng, 0.12)
 }

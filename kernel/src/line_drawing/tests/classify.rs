@@ -1,24 +1,20 @@
-//! Properties of the classification against independent `f64` geometry.
+//! The classification against independent `f64` geometry.
 
-use glam::{DMat4, DQuat, DVec3, Vec3};
+use glam::{DMat4, DVec3, Vec3};
 
-use super::adjacency::NONE;
-use super::classify::{classify, face_geometry, face_term};
-use super::layout::{class, edge_word, face_word, GpuVirtualLight};
-use super::test_support::{bumpy, height_field, normal64, parallel, perspective, scene, Lcg};
-use super::virtual_light::{
+use crate::line_drawing::adjacency::NONE;
+use crate::line_drawing::classify::{face_geometry, face_term};
+use crate::line_drawing::layout::{class, edge_word, face_word, GpuVirtualLight};
+use crate::line_drawing::test_support::{
+    bumpy, classified, corners, height_field, normal64, parallel, perspective, random_closed_mesh,
+    random_rigid, scene, Lcg,
+};
+use crate::line_drawing::virtual_light::{
     Anchor, Combination, Condition, Conditions, EdgeAttribute, EdgeRule, EdgeSet, Illumination,
     LightSpec, LineConfig, Op, ReflectionOp, Selection, Source, Term, VirtualLight,
 };
-use super::{world_position, Frame, LineDrawing, LineDrawingError};
-use crate::mesh::{sphere, subdivided_cube, torus, unit_cube, Mesh};
-use crate::scene::Scene;
-
-fn corners(drawing: &LineDrawing, frame: &Frame, f: u32) -> [DVec3; 3] {
-    drawing.faces()[f as usize]
-        .v
-        .map(|v| world_position(frame, v).as_dvec3())
-}
+use crate::line_drawing::{world_position, Frame, LineDrawing, LineDrawingError};
+use crate::mesh::{sphere, torus, unit_cube};
 
 /// Whether face `f` faces the eye, `None` when too close to edge-on to tell in `f32`.
 fn front64(drawing: &LineDrawing, frame: &Frame, f: u32) -> Option<bool> {
@@ -35,31 +31,8 @@ fn front64(drawing: &LineDrawing, frame: &Frame, f: u32) -> Option<bool> {
     (s.abs() > 1e-4).then_some(s > 0.0)
 }
 
-fn random_rigid(rng: &mut Lcg) -> DMat4 {
-    DMat4::from_rotation_translation(
-        DQuat::from_axis_angle(rng.unit(), rng.range(0.0, 6.0)),
-        rng.unit() * 0.3,
-    )
-}
-
-fn classified(scene: &Scene, configs: &[LineConfig]) -> (LineDrawing, Frame, Vec<u32>, Vec<u32>) {
-    let drawing = LineDrawing::new(scene, configs).expect("drawing");
-    let frame = drawing.frame(scene).expect("frame");
-    let (edges, faces) = classify(&drawing.classify_inputs(&frame));
-    (drawing, frame, edges, faces)
-}
-
 fn observer_class(word: u32) -> u32 {
     (word >> edge_word::OBSERVER_SHIFT) & 3
-}
-
-fn random_closed_mesh(case: usize, rng: &mut Lcg) -> Mesh {
-    let base = match case % 3 {
-        0 => sphere(DVec3::ZERO, 1.0, 12, 18).expect("sphere"),
-        1 => torus(DVec3::ZERO, 0.6, 1.4, 20, 10).expect("torus"),
-        _ => subdivided_cube(DVec3::ZERO, 1.6, 4, 5, 3).expect("cube"),
-    };
-    bumpy(&base, rng, 0.12)
 }
 
 #[test]
