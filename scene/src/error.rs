@@ -161,6 +161,10 @@ pub enum Error {
         #[source]
         source: DeformError,
     },
+    /// A scene the line drawing cannot use (a non-manifold mesh, a bad line configuration)
+    /// (65).
+    #[error("line drawing: {0}")]
+    Lines(#[from] imsynth_kernel::line_drawing::LineDrawingError),
     /// A bug: a panic caught at the top level, or a broken invariant.
     #[error("internal error: {0}")]
     Internal(String),

@@ -4,7 +4,8 @@
 //! `imsynth_kernel::scene::Scene` and its [`animate::Animation`]; [`render`] runs the chosen
 //! renderer on the chosen backend (the `imsynth_vk` kernels or the `imsynth_kernel` CPU
 //! references) into a `Framebuffer`; [`io`] writes it (EXR, PNG) and reads and writes OBJ
-//! meshes, every output file whole or not at all ([`io::atomic_write`]). [`diff`] compares two
+//! meshes, every output file whole or not at all ([`io::atomic_write`]). [`line_drawing`] draws
+//! sketches over the z-buffer's image (the thesis' line drawings). [`diff`] compares two
 //! framebuffers and [`reference`] checks a set of scenes against stored references. No
 //! command-line crates here: the `imsynth` binary (`tools/`) is a thin layer on top.
 
@@ -14,6 +15,7 @@ pub mod diff;
 pub mod error;
 pub mod format;
 pub mod io;
+pub mod line_drawing;
 pub mod reference;
 pub mod render;
 

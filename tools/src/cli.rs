@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use clap::{ArgGroup, Args, Parser, Subcommand, ValueEnum};
+use imsynth_kernel::line_drawing::style::Style;
 use imsynth_kernel::raytrace::{TraceOptions, MAX_TRACE_DEPTH};
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
@@ -205,6 +206,21 @@ pub struct RenderArgs {
     /// kernels from it on, to find the first stage where the two disagree.
     #[arg(long, value_enum, value_name = "STAGE")]
     pub gpu_from: Option<StageArg>,
+    /// Line drawing (thesis 3.5): draw the sketches of every object's virtual lights in this
+    /// result style (z-buffer only).
+    #[arg(long, value_enum)]
+    pub style: Option<StyleArg>,
+    /// Line drawing: 1 chains by quantitative visibility, 2 chains depth-tested against the
+    /// z-buffer, 3 single edges depth-tested (default 1).
+    #[arg(long, value_name = "1|2|3", value_parser = clap::value_parser!(u8).range(1..=3))]
+    pub lines_mode: Option<u8>,
+    /// Line drawing, mode 1: what hidden pieces become (default dashed).
+    #[arg(long, value_enum)]
+    pub hidden: Option<HiddenArg>,
+    /// Line drawing: also write the chains as SVG polylines (with --frames, one file per
+    /// frame, `<name>_NNNN.svg`).
+    #[arg(long, value_name = "FILE.svg")]
+    pub svg: Option<PathBuf>,
 }
 
 /// A z-buffer stage (`--gpu-from`; the kernel's `imsynth_kernel::zbuffer::Stage`).
@@ -229,6 +245,46 @@ impl From<StageArg> for Stage {
             StageArg::Resolve => Self::Resolve,
         }
     }
+}
+
+/// A line-drawing result style (`--style`; the kernel's [`Style`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum StyleArg {
+    /// Every edge of every mesh, on paper.
+    Wireframe,
+    /// The sketches alone, on paper.
+    Sketches,
+    /// Flat colour with sketches.
+    Flat,
+    /// Two tones (lit and shadowed) with sketches.
+    #[value(name = "two_tone")]
+    TwoTone,
+    /// Gouraud shading with sketches.
+    Gouraud,
+    /// Shading with specular highlights, with sketches.
+    Specular,
+}
+
+impl From<StyleArg> for Style {
+    fn from(s: StyleArg) -> Self {
+        match s {
+            StyleArg::Wireframe => Self::Wireframe,
+            StyleArg::Sketches => Self::Sketches,
+            StyleArg::Flat => Self::Flat,
+            StyleArg::TwoTone => Self::TwoTone,
+            StyleArg::Gouraud => Self::Gouraud,
+            StyleArg::Specular => Self::Specular,
+        }
+    }
+}
+
+/// What mode 1 does with hidden pieces (`--hidden`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum HiddenArg {
+    /// Drawn dashed, thinner and lighter.
+    Dashed,
+    /// Not drawn.
+    Omit,
 }
 
 /// A kernel `imsynth profile` times.

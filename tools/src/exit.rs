@@ -49,7 +49,9 @@ pub fn exit_status(error: &Error) -> ExitStatus {
     match error {
         Error::Request(_) => ExitStatus::Usage,
         Error::File(_) => ExitStatus::Io,
-        Error::Scene(_) | Error::Render(_) | Error::Deform { .. } => ExitStatus::DataError,
+        Error::Scene(_) | Error::Render(_) | Error::Deform { .. } | Error::Lines(_) => {
+            ExitStatus::DataError
+        }
         Error::Image(e) => match e {
             ImageIoError::File(_) => ExitStatus::Io,
             ImageIoError::Invalid { .. } => ExitStatus::DataError,

@@ -153,9 +153,9 @@ pub fn build(
                     }
                 }
             }
-            for i in 0..edges.len() {
+            for (i, &e) in edges.iter().enumerate() {
                 if !walker.used[i] {
-                    let edge = drawing.edges()[edges[i] as usize];
+                    let edge = drawing.edges()[e as usize];
                     let front = face_words[edge.faces[0] as usize] & face_word::FRONT != 0;
                     let start = if front { edge.v[0] } else { edge.v[1] };
                     let w = welded(drawing, object, start);

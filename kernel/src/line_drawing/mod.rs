@@ -532,6 +532,30 @@ pub fn draw_cpu(
     scene: &Scene,
     options: &DrawOptions,
 ) -> Result<Drawn, LineDrawingError> {
+    let framebuffer = crate::zbuffer::render(&style::styled_scene(scene, options.style))?;
+    draw_over(drawing, scene, options, framebuffer)
+}
+
+/// Draws `scene` over `framebuffer`, the z-buffer's image of [`style::styled_scene`] of
+/// `scene` for `options.style` (from the CPU reference or the GPU kernel): classification,
+/// visibility (mode 1) and chains by the CPU references, the line raster depth-tested against
+/// the framebuffer's depth (modes 2 and 3), and the style.
+///
+/// # Errors
+/// A scene of another topology, an invalid scene, sizes past `u32` indices, a framebuffer of
+/// another size.
+pub fn draw_over(
+    drawing: &LineDrawing,
+    scene: &Scene,
+    options: &DrawOptions,
+    framebuffer: Framebuffer,
+) -> Result<Drawn, LineDrawingError> {
+    if (framebuffer.width, framebuffer.height) != (scene.width, scene.height) {
+        return Err(LineDrawingError::Topology(format!(
+            "a {}x{} framebuffer for a {}x{} scene",
+            framebuffer.width, framebuffer.height, scene.width, scene.height
+        )));
+    }
     let frame = drawing.frame(scene)?;
     let (edge_words, face_words) = classify::classify(&drawing.classify_inputs(&frame));
     let mut sketch = Sketch::new(drawing, &frame, edge_words, face_words, options)?;
@@ -539,8 +563,6 @@ pub fn draw_cpu(
         sketch.pieces = Some(v.pieces(&v.count_events()));
     }
     let prims = sketch.primitives(drawing, options);
-    let styled = style::styled_scene(scene, options.style);
-    let framebuffer = crate::zbuffer::render(&styled)?;
     let push = raster::raster_push(&prims, &options.line, scene.camera.parallel);
     let lines = raster::raster(&prims, &push, &framebuffer.depth);
     let image = style::compose(

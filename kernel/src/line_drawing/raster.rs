@@ -184,7 +184,7 @@ impl Primitives {
         let x1 = (max[0] + 1.0).ceil().min(w - 1.0);
         let y1 = (max[1] + 1.0).ceil().min(h - 1.0);
         (x0 <= x1 && y0 <= y1 && x1 >= 0.0 && y1 >= 0.0)
-            .then(|| [x0 as i32, y0 as i32, x1 as i32, y1 as i32])
+            .then_some([x0 as i32, y0 as i32, x1 as i32, y1 as i32])
     }
 
     fn push(&mut self, prim: GpuLinePrim, color: [f32; 3], edge: u32) {

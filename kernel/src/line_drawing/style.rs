@@ -78,18 +78,15 @@ pub struct TwoTone {
 }
 
 impl TwoTone {
-    /// From the scene's first directional or point light (towards it from the origin), else
-    /// from above; threshold 0.1, shadow 0.55.
+    /// From the scene's first light (towards it: against a directional light's direction, to
+    /// a point or spot light's position from the origin), else from above; threshold 0.1,
+    /// shadow 0.55.
     #[must_use]
     pub fn from_scene(scene: &Scene) -> Self {
-        let toward = scene
-            .lights
-            .iter()
-            .find_map(|l| match *l {
-                Light::Directional { direction, .. } => Some(-direction),
-                Light::Point { position, .. } | Light::Spot { position, .. } => Some(position),
-            })
-            .unwrap_or(Vec3::Y);
+        let toward = scene.lights.first().map_or(Vec3::Y, |l| match *l {
+            Light::Directional { direction, .. } => -direction,
+            Light::Point { position, .. } | Light::Spot { position, .. } => position,
+        });
         Self {
             toward_light: toward.normalize_or(Vec3::Y),
             threshold: 0.1,

@@ -263,6 +263,18 @@ pub struct ObjectEntry {
     pub parent: Option<String>,
     /// How the parent's control functions extend over this object.
     pub extension: Option<ExtensionName>,
+    /// Line drawing: the object's virtual lights (default: the observer light selecting
+    /// contours, the external sketches).
+    #[serde(default)]
+    pub virtual_lights: Vec<VirtualLightEntry>,
+    /// Line drawing: how the virtual lights' selections combine (default: any of them).
+    #[serde(default)]
+    pub line_combination: Vec<CombinationTermEntry>,
+    /// Line drawing: per-edge attributes, later entries overriding earlier ones.
+    #[serde(default)]
+    pub edge_attributes: Vec<EdgeAttributeEntry>,
+    /// Line drawing: what an edge of three or more triangles gets.
+    pub non_manifold: Option<NonManifoldName>,
     /// Primitive centre.
     pub center: Option<[f64; 3]>,
     /// Cube side.
@@ -523,4 +535,200 @@ impl TransformStep {
             Self::RotateAxis { .. } => "rotate_axis",
         }
     }
+}
+
+/// `[[objects.virtual_lights]]`: a virtual light of the line drawings (thesis 2.3.2, A.2).
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct VirtualLightEntry {
+    /// `diffuse` (default) or `specular`.
+    pub illumination: Option<IlluminationName>,
+    /// Specular exponent n.
+    pub exponent: Option<f64>,
+    /// Non-local light: the direction towards it.
+    pub direction: Option<[f64; 3]>,
+    /// Local light: its position.
+    pub position: Option<[f64; 3]>,
+    /// The observer light (at the eye); the default when neither direction nor position.
+    pub observer: Option<bool>,
+    /// Frame of `direction` / `position`.
+    pub anchor: Option<AnchorName>,
+    /// `contour` (default without conditions) or `conditions`.
+    pub select: Option<SelectName>,
+    /// IC of face 1 (degrees).
+    pub face1: Option<ConditionEntry>,
+    /// IC of face 2 (degrees).
+    pub face2: Option<ConditionEntry>,
+    /// DC: signed angle between the faces' normals (degrees).
+    pub normals: Option<ConditionEntry>,
+    /// Relation between the faces' reflections.
+    pub relation: Option<RelationName>,
+    /// The operation on the reflections that `reflection_range` constrains.
+    pub reflection: Option<ReflectionName>,
+    /// RC: interval of the operation's value.
+    pub reflection_range: Option<ConditionEntry>,
+}
+
+/// An interval condition: A.2's operators as keys.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConditionEntry {
+    /// `>`.
+    pub gt: Option<f64>,
+    /// `>=`.
+    pub ge: Option<f64>,
+    /// `<`.
+    pub lt: Option<f64>,
+    /// `<=`.
+    pub le: Option<f64>,
+    /// `=`.
+    pub eq: Option<f64>,
+    /// `!=`.
+    pub ne: Option<f64>,
+}
+
+/// One term of `line_combination`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CombinationTermEntry {
+    /// Operator joining it to the terms before (`or` default; ignored on the first).
+    pub op: Option<OpName>,
+    /// Index of the light in `virtual_lights`.
+    pub light: usize,
+    /// `true` (default): the light selects the edge; `false`: it does not.
+    pub selected: Option<bool>,
+}
+
+/// `[[objects.edge_attributes]]`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EdgeAttributeEntry {
+    /// `all` or `border`.
+    pub edges: Option<EdgeSetName>,
+    /// Edges between these mesh vertex pairs.
+    pub pairs: Option<Vec<[u32; 2]>>,
+    /// Edges with both vertices in this object-space box.
+    pub inside: Option<BoxEntry>,
+    /// Light index (default: every light).
+    pub light: Option<usize>,
+    /// `always`, `never` or `depends`.
+    pub attribute: EdgeAttributeName,
+}
+
+/// An axis-aligned box.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoxEntry {
+    /// Lower corner.
+    pub min: [f64; 3],
+    /// Upper corner.
+    pub max: [f64; 3],
+}
+
+/// Illumination model of a virtual light.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum IlluminationName {
+    /// `N.L`.
+    Diffuse,
+    /// `(R.V)^n`.
+    Specular,
+}
+
+/// Anchor of a virtual light.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum AnchorName {
+    /// World coordinates.
+    World,
+    /// Object coordinates.
+    Object,
+    /// View coordinates.
+    Observer,
+}
+
+/// How a virtual light selects edges.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SelectName {
+    /// Definition 8.
+    Contour,
+    /// Definition 9.
+    Conditions,
+}
+
+/// Relation between two reflections.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RelationName {
+    /// Any.
+    Any,
+    /// `I1 < I2`.
+    Less,
+    /// `I1 > I2`.
+    Greater,
+    /// `I1 == I2`.
+    Equal,
+}
+
+/// A.2's reflection operations.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ReflectionName {
+    /// `|(|I1| + |I2|)|`.
+    AbsSumOfAbs,
+    /// `|(|I1| - |I2|)|`.
+    AbsDiffOfAbs,
+    /// `|I1 + I2|`.
+    AbsSum,
+    /// `|I1 - I2|`.
+    AbsDiff,
+    /// `I1 + I2`.
+    Sum,
+    /// `I1 - I2`.
+    Diff,
+    /// `I2 - I1`.
+    ReverseDiff,
+}
+
+/// A.2's logical operators.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OpName {
+    /// `O`.
+    Or,
+    /// `Y`.
+    And,
+}
+
+/// Named edge sets.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EdgeSetName {
+    /// Every edge.
+    All,
+    /// Border edges.
+    Border,
+}
+
+/// Per-edge attributes.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EdgeAttributeName {
+    /// Always selected.
+    Always,
+    /// Never selected.
+    Never,
+    /// The light decides.
+    Depends,
+}
+
+/// Handling of non-manifold edges.
+#[derive(Clone, Copy, Debug, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NonManifoldName {
+    /// Refuse the mesh.
+    Error,
+    /// Split the edge into borders.
+    Split,
 }

@@ -12,6 +12,7 @@ mod check;
 pub mod deform;
 mod file;
 mod lights;
+mod line_drawing;
 mod locate;
 mod materials;
 mod modelling;
@@ -22,6 +23,7 @@ use std::path::Path;
 
 use glam::Vec3;
 use imsynth_kernel::deform::{MasterClock, Stack};
+use imsynth_kernel::line_drawing::virtual_light::LineConfig;
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::scene::{Scene, MAX_IMAGE_SIDE};
 
@@ -79,6 +81,9 @@ pub struct LoadedScene {
     pub warnings: Vec<String>,
     /// The master clock and the objects' deformations ([`crate::animate`]).
     pub animation: Animation,
+    /// Every object's line-drawing configuration (its virtual lights and edge attributes),
+    /// in object order.
+    pub lines: Vec<LineConfig>,
 }
 
 /// FNV-1a, 64 bits (Fowler, Noll, Vo): `h = 0xcbf29ce484222325`, then for each byte
@@ -157,7 +162,7 @@ pub fn parse_scene(
     overrides: &Overrides,
 ) -> Result<LoadedScene, SceneFileError> {
     let mut warnings = Vec::new();
-    let (scene, animation) = parse_toml(text, file, |f: &SceneFile| {
+    let (scene, animation, lines) = parse_toml(text, file, |f: &SceneFile| {
         convert(f, base_dir, overrides, &mut warnings)
     })?;
     Ok(LoadedScene {
@@ -165,6 +170,7 @@ pub fn parse_scene(
         source_hash: source_hash(text.as_bytes()),
         warnings,
         animation,
+        lines,
     })
 }
 
@@ -312,7 +318,7 @@ fn convert(
     base_dir: &Path,
     overrides: &Overrides,
     warnings: &mut Vec<String>,
-) -> Result<(Scene, Animation), Invalid> {
+) -> Result<(Scene, Animation, Vec<LineConfig>), Invalid> {
     let root = FieldPath::root();
     let image = root.key("image");
     let section = f.image.as_ref();
@@ -364,7 +370,13 @@ fn convert(
         message: e.to_string(),
     })?;
     let animation = build_animation(f, &scene)?;
-    Ok((scene, animation))
+    let lines = f
+        .objects
+        .iter()
+        .enumerate()
+        .map(|(i, o)| line_drawing::build_line_config(o, &root.key("objects").index(i)))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((scene, animation, lines))
 }
 
 /// `[animation]`, `[[functions]]` and the objects' `deform`, `parent` and `extension`; every

@@ -1,8 +1,9 @@
 //! Files in and out (DESIGN §7): OBJ meshes, the EXR framebuffer with its channels and header
-//! attributes, PNG previews and textures, all written atomically.
+//! attributes, PNG previews and textures, SVG line drawings, all written atomically.
 
 pub mod atomic_write;
 pub mod exr;
 pub mod obj;
 pub mod obj_deform;
 pub mod png;
+pub mod svg;

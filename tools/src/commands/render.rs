@@ -1,19 +1,25 @@
 //! `imsynth render`: parse the scene, render it with the compute z-buffer or the ray tracer,
-//! on the GPU (Vulkan) or the CPU reference, write the EXR (and the PNG preview) atomically,
-//! with a progress spinner on stderr (hidden when stderr is not a terminal).
+//! on the GPU (Vulkan) or the CPU reference (with `--style`, line-drawn: the sketches of the
+//! objects' virtual lights over the style's z-buffer image), write the EXR (and the PNG
+//! preview, the SVG chains) atomically, with a progress spinner on stderr (hidden when stderr
+//! is not a terminal).
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::line_drawing::raster::{Hidden, LineStyle, Mode};
+use imsynth_kernel::line_drawing::DrawOptions;
 use imsynth_scene::format::{default_scene, load_scene, Overrides};
 use imsynth_scene::io::exr::{write_exr, ExrMetadata};
 use imsynth_scene::io::png::write_png;
+use imsynth_scene::io::svg::write_svg;
+use imsynth_scene::line_drawing::LineRenderer;
 use imsynth_scene::render::{Backend, Renderer, Renderers};
 use imsynth_scene::{Error, FileError};
 
-use crate::cli::RenderArgs;
+use crate::cli::{HiddenArg, RenderArgs};
 use crate::run::{check_validation, gpu_context, Progress};
 
 /// Checks the options clap cannot: `--out` names an `.exr` file; `--device` only with the GPU;
@@ -48,7 +54,57 @@ fn check_args(args: &RenderArgs) -> Result<(), Error> {
             "--max-depth and --no-shadows only apply to --renderer raytrace".into(),
         ));
     }
+    if args.style.is_none()
+        && (args.lines_mode.is_some() || args.hidden.is_some() || args.svg.is_some())
+    {
+        return Err(Error::Request(
+            "--lines-mode, --hidden and --svg only apply with --style".into(),
+        ));
+    }
+    if args.style.is_some() && renderer != Renderer::Zbuffer {
+        return Err(Error::Request(
+            "--style draws over the z-buffer: it needs --renderer zbuffer".into(),
+        ));
+    }
+    if args.hidden.is_some() && args.lines_mode.is_some_and(|m| m != 1) {
+        return Err(Error::Request(
+            "--hidden only applies to --lines-mode 1".into(),
+        ));
+    }
+    if let Some(svg) = &args.svg {
+        let is_svg = svg
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+        if !is_svg || svg.file_name().is_none() {
+            return Err(Error::Request(format!(
+                "--svg must name an .svg file, got '{}'",
+                svg.display()
+            )));
+        }
+    }
     Ok(())
+}
+
+/// The line-drawing options of `--style`, `--lines-mode` and `--hidden` (`None` without
+/// `--style`).
+fn draw_options(args: &RenderArgs) -> Option<DrawOptions> {
+    let style = args.style?.into();
+    let mode = match args.lines_mode.unwrap_or(1) {
+        2 => Mode::DepthTest,
+        3 => Mode::Edges,
+        _ => Mode::Quantitative,
+    };
+    let defaults = LineStyle::default();
+    let hidden = match args.hidden {
+        Some(HiddenArg::Omit) => Hidden::Omit,
+        Some(HiddenArg::Dashed) | None => defaults.hidden,
+    };
+    Some(DrawOptions {
+        mode,
+        style,
+        line: LineStyle { hidden, ..defaults },
+        ..DrawOptions::default()
+    })
 }
 
 /// Runs `imsynth render`.
@@ -104,6 +160,11 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         version: env!("CARGO_PKG_VERSION").into(),
     };
     let count = range.len();
+    // Built once from the rest meshes: every frame of a sequence has their topology.
+    let draw = match draw_options(args) {
+        Some(options) => Some((options, LineRenderer::new(&loaded.scene, &loaded.lines)?)),
+        None => None,
+    };
     let mut lines = Vec::new();
     for (n, frame) in range.enumerate() {
         let what = if frames.is_some() {
@@ -120,7 +181,21 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             scene.height,
             renderer.name()
         ));
-        let framebuffer = renderers.render(&scene, renderer, backend, &args.trace.options())?;
+        let (framebuffer, svg) = match &draw {
+            Some((options, drawer)) => {
+                let drawn = drawer.draw(&renderers, &scene, backend, options)?;
+                if drawn.sketch_edges == 0 {
+                    progress.note(&format!(
+                        "warning:{what} no edge is a sketch: the drawing has no lines"
+                    ));
+                }
+                (drawn.framebuffer, Some(drawn.svg))
+            }
+            None => (
+                renderers.render(&scene, renderer, backend, &args.trace.options())?,
+                None,
+            ),
+        };
         let elapsed = started.elapsed();
         if let Some(ctx) = &ctx {
             check_validation(ctx, &progress)?;
@@ -130,7 +205,18 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             None => args.out.clone(),
         };
         progress.stage(format!("writing {}", out.display()));
-        let written = write_outputs(&out, args.png, &framebuffer, &meta)?;
+        let mut written = write_outputs(&out, args.png, &framebuffer, &meta)?;
+        if let (Some(path), Some(text)) = (&args.svg, &svg) {
+            let path = match frames {
+                Some(_) => frame_path(path, frame),
+                None => path.clone(),
+            };
+            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+                std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+            }
+            write_svg(&path, text)?;
+            written.push(path);
+        }
         let (w, h) = (framebuffer.width, framebuffer.height);
         let line = format!(
             "rendered{what} {w}x{h} in {:.1} ms",

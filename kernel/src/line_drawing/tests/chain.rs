@@ -177,7 +177,7 @@ fn junctions_continue_by_the_interior_or_the_exterior_candidate() {
     for (eye, left_target) in [(3.0, 1), (-3.0, 7)] {
         let camera = perspective(DVec3::new(0.0, eye, 0.0), DVec3::ZERO, 32, 32);
         let scene = scene(vec![(mesh.clone(), DMat4::IDENTITY)], camera, 32, 32);
-        let (drawing, frame, edges, faces) = classified(&scene, &[config.clone()]);
+        let (drawing, frame, edges, faces) = classified(&scene, std::slice::from_ref(&config));
         let projection = Projection::new(&frame);
         for (rule, target) in [
             (Continuation::Interior, left_target),
