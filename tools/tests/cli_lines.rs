@@ -342,3 +342,68 @@ fn a_scene_without_sketches_renders_with_a_warning() {
     );
     assert!(dir.join("o.exr").exists());
 }
+
+#[test]
+fn the_lines_scene_draws_external_and_internal_sketches_with_hidden_pieces() {
+    let dir = scratch("lines_scene");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/lines.toml");
+    let draw = |name: &str, extra: &[&str]| {
+        let svg = s(&dir.join(format!("{name}.svg")));
+        let out = s(&dir.join(format!("{name}.exr")));
+        let args = [
+            &[
+                "render",
+                scene,
+                "--backend",
+                "cpu",
+                "--style",
+                "sketches",
+                "--width",
+                "160",
+                "--height",
+                "120",
+                "--svg",
+                &svg,
+                "--out",
+                &out,
+            ][..],
+            extra,
+        ]
+        .concat();
+        assert_code(&imsynth(&args, &[]), 0);
+        let text = std::fs::read_to_string(&svg).unwrap();
+        let fb = read_exr(&dir.join(format!("{name}.exr")))
+            .unwrap()
+            .framebuffer;
+        (text, fb)
+    };
+    let hidden_group = |text: &str| -> usize {
+        let start = text.find("<g id=\"hidden\"").unwrap();
+        let end = text.find("<g id=\"visible\"").unwrap();
+        text[start..end].matches("<polyline").count()
+    };
+    let (dashed, fb) = draw("dashed", &[]);
+    // External sketches of both objects, internal ones (the cube's creases, the torus'
+    // terminator), and pieces hidden by the cube or by the objects themselves.
+    assert!(
+        dashed.matches("class=\"external\"").count() >= 2,
+        "{dashed}"
+    );
+    assert!(dashed.contains("class=\"internal\""), "{dashed}");
+    assert!(hidden_group(&dashed) > 0, "{dashed}");
+    // Dashed hidden pieces are grey on the paper.
+    let grey = |fb: &imsynth_kernel::framebuffer::Framebuffer| {
+        fb.color
+            .iter()
+            .filter(|p| (0.3..0.8).contains(&p[0]) && (p[0] - p[2]).abs() < 0.1)
+            .count()
+    };
+    let (omitted, fb_omit) = draw("omit", &["--hidden", "omit"]);
+    assert_eq!(hidden_group(&omitted), 0, "{omitted}");
+    assert!(
+        grey(&fb) > grey(&fb_omit),
+        "{} {}",
+        grey(&fb),
+        grey(&fb_omit)
+    );
+}

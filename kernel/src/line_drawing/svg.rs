@@ -55,7 +55,8 @@ fn hex(c: [f32; 3]) -> String {
 }
 
 /// The SVG text of `lines` on a `size` canvas: group `visible` with external and internal
-/// widths and colours of `style`, group `hidden` dashed.
+/// widths and colours of `style`, group `hidden` dashed (empty when `style` omits hidden
+/// pieces).
 #[must_use]
 pub fn to_svg_string(size: [u32; 2], lines: &[Polyline], style: &LineStyle) -> String {
     let mut s = String::new();
@@ -82,7 +83,8 @@ pub fn to_svg_string(size: [u32; 2], lines: &[Polyline], style: &LineStyle) -> S
             r#"  <g id="{group}" fill="none" stroke="{color}" stroke-linecap="round" stroke-linejoin="round"{}>"#,
             if visible { "" } else { dash.as_str() }
         );
-        for line in lines.iter().filter(|l| l.visible == visible) {
+        let drawn = visible || !matches!(style.hidden, super::raster::Hidden::Omit);
+        for line in lines.iter().filter(|l| drawn && l.visible == visible) {
             let (width, class) = match line.kind {
                 SketchType::External => (style.external_width, "external"),
                 SketchType::Internal => (style.internal_width, "internal"),
