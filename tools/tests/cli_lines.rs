@@ -341,6 +341,23 @@ fn a_scene_without_sketches_renders_with_a_warning() {
         run.stderr
     );
     assert!(dir.join("o.exr").exists());
+    // In a sequence the warning names the frame.
+    let scene = format!("[animation]\nframes = 2\n{sole}");
+    let run = render(
+        &dir,
+        &scene,
+        &["--backend", "cpu", "--style", "flat", "--frames", "0..2"],
+        &[],
+    );
+    assert_code(&run, 0);
+    for f in 0..2 {
+        assert!(
+            run.stderr
+                .contains(&format!("warning: frame {f}: no edge is a sketch")),
+            "{}",
+            run.stderr
+        );
+    }
 }
 
 #[test]

@@ -185,8 +185,12 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             Some((options, drawer)) => {
                 let drawn = drawer.draw(&renderers, &scene, backend, options)?;
                 if drawn.sketch_edges == 0 {
+                    let at = match frames {
+                        Some(_) => format!("frame {frame}: "),
+                        None => String::new(),
+                    };
                     progress.note(&format!(
-                        "warning:{what} no edge is a sketch: the drawing has no lines"
+                        "warning: {at}no edge is a sketch: the drawing has no lines"
                     ));
                 }
                 (drawn.framebuffer, Some(drawn.svg))
