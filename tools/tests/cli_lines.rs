@@ -270,7 +270,7 @@ fn malformed_virtual_lights_exit_65_with_file_line_and_field() {
         ),
         (
             "[[objects.virtual_lights]]\ncolour = 1\n",
-            "6:1: unknown field `colour`, expected one of `illumination`",
+            "6:1: objects[0].virtual_lights[0]: unknown field `colour`, expected one of `illumination`",
         ),
         (
             "line_combination = [{ light = 2 }]\n",

@@ -30,6 +30,7 @@ pub struct Batch<'c> {
     fence: vk::Fence,
     labels: Vec<String>,
     name: String,
+    submitted: bool,
 }
 
 fn barrier(
@@ -75,6 +76,20 @@ const COMPUTE_RW_INDIRECT: (vk::PipelineStageFlags, vk::AccessFlags) = (
     ),
 );
 
+/// The workgroups for `invocations` invocations of `workgroup` each: one row when it holds at
+/// most `row_limit` workgroups, else a 2D grid of rows of `row_limit` (a kernel finds its index
+/// as `x + y * grid[0] * workgroup`).
+#[must_use]
+pub fn row_grid(invocations: u32, workgroup: u32, row_limit: u32) -> [u32; 3] {
+    let groups = invocations.div_ceil(workgroup.max(1));
+    let max_x = row_limit.max(1);
+    if groups <= max_x {
+        [groups, 1, 1]
+    } else {
+        [max_x, groups.div_ceil(max_x), 1]
+    }
+}
+
 /// The workgroup counts of a dispatch.
 #[derive(Clone, Copy)]
 enum Groups {
@@ -99,6 +114,7 @@ impl<'c> Batch<'c> {
             fence: vk::Fence::null(),
             labels: Vec::new(),
             name: name.into(),
+            submitted: false,
         };
         let sizes = [vk::DescriptorPoolSize::default()
             .ty(vk::DescriptorType::STORAGE_BUFFER)
@@ -164,6 +180,73 @@ impl<'c> Batch<'c> {
             ),
             COMPUTE_RW,
         );
+    }
+
+    /// Copies `regions` of `src` into `dst`, after every earlier command of the batch has
+    /// finished with them, then makes the copies visible to later dispatches.
+    ///
+    /// # Errors
+    /// A region past the end of either buffer.
+    pub fn copy(
+        &mut self,
+        src: &Buffer<'_>,
+        dst: &Buffer<'_>,
+        regions: &[vk::BufferCopy],
+    ) -> Result<()> {
+        if let Some(r) = regions.iter().find(|r| {
+            r.src_offset
+                .checked_add(r.size)
+                .is_none_or(|end| end > src.size())
+                || r.dst_offset
+                    .checked_add(r.size)
+                    .is_none_or(|end| end > dst.size())
+        }) {
+            return Err(VkError::BufferUse {
+                name: dst.name().into(),
+                reason: format!(
+                    "copy of {} bytes from '{}' at {} to {} exceeds a buffer ({} and {} bytes)",
+                    r.size,
+                    src.name(),
+                    r.src_offset,
+                    r.dst_offset,
+                    src.size(),
+                    dst.size()
+                ),
+            });
+        }
+        let regions: Vec<vk::BufferCopy> = regions.iter().copied().filter(|r| r.size > 0).collect();
+        if regions.is_empty() {
+            return Ok(());
+        }
+        barrier(
+            self.ctx,
+            self.cmd,
+            COMPUTE_RW,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::from_raw(
+                    vk::AccessFlags::TRANSFER_READ.as_raw()
+                        | vk::AccessFlags::TRANSFER_WRITE.as_raw(),
+                ),
+            ),
+        );
+        // SAFETY: cmd is recording; both buffers have TRANSFER usage and the regions lie inside
+        // them (checked above).
+        unsafe {
+            self.ctx
+                .device()
+                .cmd_copy_buffer(self.cmd, src.handle(), dst.handle(), &regions)
+        };
+        barrier(
+            self.ctx,
+            self.cmd,
+            (
+                vk::PipelineStageFlags::TRANSFER,
+                vk::AccessFlags::TRANSFER_WRITE,
+            ),
+            COMPUTE_RW,
+        );
+        Ok(())
     }
 
     /// Records one dispatch of `pipeline` over `groups` workgroups with `buffers` bound to
@@ -338,7 +421,7 @@ impl<'c> Batch<'c> {
     ///
     /// # Errors
     /// [`VkError::Timeout`] past the limit, [`VkError::DeviceLost`], or a failed call.
-    pub fn submit(self) -> Result<Vec<DispatchTime>> {
+    pub fn submit(mut self) -> Result<Vec<DispatchTime>> {
         let ctx = self.ctx;
         let device = ctx.device();
         barrier(
@@ -363,6 +446,7 @@ impl<'c> Batch<'c> {
                 )
                 .vk("vkQueueSubmit")?;
         }
+        self.submitted = true;
         let timeout = ctx.timeout();
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
         // SAFETY: the fence was submitted above.
@@ -407,13 +491,15 @@ impl<'c> Batch<'c> {
 
 impl Drop for Batch<'_> {
     fn drop(&mut self) {
+        // After a timeout or an error the GPU may still run the work: then nothing it may use
+        // is freed (Context::settle abandons the context; the command buffer, fence and pools
+        // leak).
+        if !self.ctx.settle(self.fence, self.submitted) {
+            return;
+        }
         let device = self.ctx.device();
-        // SAFETY: after submit the fence was waited for; on a timeout or error we wait for the
-        // device to go idle before freeing what the GPU may still use.
+        // SAFETY: the work is finished or was never submitted; the objects belong to this device.
         unsafe {
-            if device.get_fence_status(self.fence) != Ok(true) {
-                let _ = device.device_wait_idle();
-            }
             device.free_command_buffers(self.ctx.command_pool(), &[self.cmd]);
             device.destroy_fence(self.fence, None);
             device.destroy_query_pool(self.query_pool, None);

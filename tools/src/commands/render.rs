@@ -12,9 +12,9 @@ use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::line_drawing::raster::{Hidden, LineStyle, Mode};
 use imsynth_kernel::line_drawing::DrawOptions;
 use imsynth_scene::format::{default_scene, load_scene, Overrides};
-use imsynth_scene::io::exr::{write_exr, ExrMetadata};
-use imsynth_scene::io::png::write_png;
-use imsynth_scene::io::svg::write_svg;
+use imsynth_scene::io::atomic_write::FileSet;
+use imsynth_scene::io::exr::{encode_exr, ExrMetadata};
+use imsynth_scene::io::png::encode_png;
 use imsynth_scene::line_drawing::LineRenderer;
 use imsynth_scene::render::{Backend, Renderer, Renderers};
 use imsynth_scene::{Error, FileError};
@@ -165,6 +165,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         Some(options) => Some((options, LineRenderer::new(&loaded.scene, &loaded.lines)?)),
         None => None,
     };
+    let mut sequence = renderers.sequence(&loaded.scene, &loaded.animation);
     let mut lines = Vec::new();
     for (n, frame) in range.enumerate() {
         let what = if frames.is_some() {
@@ -172,17 +173,17 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         } else {
             String::new()
         };
-        progress.stage(format!("deforming{what}"));
-        let started = Instant::now();
-        let scene = renderers.frame_scene(&loaded.scene, &loaded.animation, frame, backend)?;
         progress.stage(format!(
-            "rendering{what} {}x{} with the {} on {device}",
-            scene.width,
-            scene.height,
+            "deforming and rendering{what} {}x{} with the {} on {device}",
+            loaded.scene.width,
+            loaded.scene.height,
             renderer.name()
         ));
+        let started = Instant::now();
         let (framebuffer, svg) = match &draw {
             Some((options, drawer)) => {
+                let scene =
+                    renderers.frame_scene(&loaded.scene, &loaded.animation, frame, backend)?;
                 let drawn = drawer.draw(&renderers, &scene, backend, options)?;
                 if drawn.sketch_edges == 0 {
                     let at = match frames {
@@ -196,7 +197,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
                 (drawn.framebuffer, Some(drawn.svg))
             }
             None => (
-                renderers.render(&scene, renderer, backend, &args.trace.options())?,
+                sequence.render(frame, renderer, backend, &args.trace.options())?,
                 None,
             ),
         };
@@ -209,18 +210,12 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             None => args.out.clone(),
         };
         progress.stage(format!("writing {}", out.display()));
-        let mut written = write_outputs(&out, args.png, &framebuffer, &meta)?;
-        if let (Some(path), Some(text)) = (&args.svg, &svg) {
-            let path = match frames {
-                Some(_) => frame_path(path, frame),
-                None => path.clone(),
-            };
-            if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-                std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
-            }
-            write_svg(&path, text)?;
-            written.push(path);
-        }
+        let svg_path = args.svg.as_ref().map(|path| match frames {
+            Some(_) => frame_path(path, frame),
+            None => path.clone(),
+        });
+        let svg = svg_path.as_deref().zip(svg.as_deref());
+        let written = write_outputs(&out, args.png, svg, &framebuffer, &meta)?;
         let (w, h) = (framebuffer.width, framebuffer.height);
         let line = format!(
             "rendered{what} {w}x{h} in {:.1} ms",
@@ -249,23 +244,36 @@ pub fn frame_path(out: &Path, frame: u32) -> PathBuf {
     out.with_file_name(format!("{stem}_{frame:04}.{ext}"))
 }
 
-/// Writes the EXR and, when asked, the PNG beside it (creating the folder); returns the paths.
+/// Writes the EXR and, when asked, the PNG beside it and the line drawing's SVG text to its
+/// path (creating the folders) as one set: all are complete in their temporary files before
+/// any replaces an old one (so a failed PNG leaves the old EXR, and of concurrent runs to one
+/// `--out` the last to finish wins all); returns the paths.
 fn write_outputs(
     out: &Path,
     png: bool,
+    svg: Option<(&Path, &str)>,
     framebuffer: &Framebuffer,
     meta: &ExrMetadata,
 ) -> Result<Vec<PathBuf>, Error> {
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+    let svg_dir = svg.and_then(|(path, _)| path.parent());
+    for dir in [out.parent(), svg_dir].into_iter().flatten() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+        }
     }
-    write_exr(out, framebuffer, meta)?;
+    let mut set = FileSet::new();
+    set.write_bytes(out, &encode_exr(out, framebuffer, meta)?)?;
     let mut written = vec![out.to_path_buf()];
     if png {
         let png: PathBuf = out.with_extension("png");
-        write_png(&png, framebuffer)?;
+        set.write_bytes(&png, &encode_png(&png, framebuffer)?)?;
         written.push(png);
     }
+    if let Some((path, text)) = svg {
+        set.write_bytes(path, text.as_bytes())?;
+        written.push(path.to_path_buf());
+    }
+    set.commit()?;
     Ok(written)
 }
 
