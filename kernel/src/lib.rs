@@ -14,6 +14,7 @@ pub mod dmc;
 pub mod frame;
 pub mod framebuffer;
 pub mod gpu_scene;
+pub mod line_drawing;
 pub mod mesh;
 pub mod place;
 pub mod orbit;

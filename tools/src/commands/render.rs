@@ -1,20 +1,25 @@
 //! `imsynth render`: parse the scene, render it with the compute z-buffer or the ray tracer,
-//! on the GPU (Vulkan) or the CPU reference, write the EXR (and the PNG preview) atomically,
-//! with a progress spinner on stderr (hidden when stderr is not a terminal).
+//! on the GPU (Vulkan) or the CPU reference (with `--style`, line-drawn: the sketches of the
+//! objects' virtual lights over the style's z-buffer image), write the EXR (and the PNG
+//! preview, the SVG chains) atomically, with a progress spinner on stderr (hidden when stderr
+//! is not a terminal).
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use imsynth_kernel::framebuffer::Framebuffer;
+use imsynth_kernel::line_drawing::raster::{Hidden, LineStyle, Mode};
+use imsynth_kernel::line_drawing::DrawOptions;
 use imsynth_scene::format::{default_scene, load_scene, Overrides};
 use imsynth_scene::io::atomic_write::FileSet;
 use imsynth_scene::io::exr::{encode_exr, ExrMetadata};
 use imsynth_scene::io::png::encode_png;
+use imsynth_scene::line_drawing::LineRenderer;
 use imsynth_scene::render::{Backend, Renderer, Renderers};
 use imsynth_scene::{Error, FileError};
 
-use crate::cli::RenderArgs;
+use crate::cli::{HiddenArg, RenderArgs};
 use crate::run::{check_validation, gpu_context, Progress};
 
 /// Checks the options clap cannot: `--out` names an `.exr` file; `--device` only with the GPU;
@@ -49,7 +54,57 @@ fn check_args(args: &RenderArgs) -> Result<(), Error> {
             "--max-depth and --no-shadows only apply to --renderer raytrace".into(),
         ));
     }
+    if args.style.is_none()
+        && (args.lines_mode.is_some() || args.hidden.is_some() || args.svg.is_some())
+    {
+        return Err(Error::Request(
+            "--lines-mode, --hidden and --svg only apply with --style".into(),
+        ));
+    }
+    if args.style.is_some() && renderer != Renderer::Zbuffer {
+        return Err(Error::Request(
+            "--style draws over the z-buffer: it needs --renderer zbuffer".into(),
+        ));
+    }
+    if args.hidden.is_some() && args.lines_mode.is_some_and(|m| m != 1) {
+        return Err(Error::Request(
+            "--hidden only applies to --lines-mode 1".into(),
+        ));
+    }
+    if let Some(svg) = &args.svg {
+        let is_svg = svg
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("svg"));
+        if !is_svg || svg.file_name().is_none() {
+            return Err(Error::Request(format!(
+                "--svg must name an .svg file, got '{}'",
+                svg.display()
+            )));
+        }
+    }
     Ok(())
+}
+
+/// The line-drawing options of `--style`, `--lines-mode` and `--hidden` (`None` without
+/// `--style`).
+fn draw_options(args: &RenderArgs) -> Option<DrawOptions> {
+    let style = args.style?.into();
+    let mode = match args.lines_mode.unwrap_or(1) {
+        2 => Mode::DepthTest,
+        3 => Mode::Edges,
+        _ => Mode::Quantitative,
+    };
+    let defaults = LineStyle::default();
+    let hidden = match args.hidden {
+        Some(HiddenArg::Omit) => Hidden::Omit,
+        Some(HiddenArg::Dashed) | None => defaults.hidden,
+    };
+    Some(DrawOptions {
+        mode,
+        style,
+        line: LineStyle { hidden, ..defaults },
+        ..DrawOptions::default()
+    })
 }
 
 /// Runs `imsynth render`.
@@ -105,6 +160,11 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         version: env!("CARGO_PKG_VERSION").into(),
     };
     let count = range.len();
+    // Built once from the rest meshes: every frame of a sequence has their topology.
+    let draw = match draw_options(args) {
+        Some(options) => Some((options, LineRenderer::new(&loaded.scene, &loaded.lines)?)),
+        None => None,
+    };
     let mut sequence = renderers.sequence(&loaded.scene, &loaded.animation);
     let mut lines = Vec::new();
     for (n, frame) in range.enumerate() {
@@ -120,7 +180,27 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             renderer.name()
         ));
         let started = Instant::now();
-        let framebuffer = sequence.render(frame, renderer, backend, &args.trace.options())?;
+        let (framebuffer, svg) = match &draw {
+            Some((options, drawer)) => {
+                let scene =
+                    renderers.frame_scene(&loaded.scene, &loaded.animation, frame, backend)?;
+                let drawn = drawer.draw(&renderers, &scene, backend, options)?;
+                if drawn.sketch_edges == 0 {
+                    let at = match frames {
+                        Some(_) => format!("frame {frame}: "),
+                        None => String::new(),
+                    };
+                    progress.note(&format!(
+                        "warning: {at}no edge is a sketch: the drawing has no lines"
+                    ));
+                }
+                (drawn.framebuffer, Some(drawn.svg))
+            }
+            None => (
+                sequence.render(frame, renderer, backend, &args.trace.options())?,
+                None,
+            ),
+        };
         let elapsed = started.elapsed();
         if let Some(ctx) = &ctx {
             check_validation(ctx, &progress)?;
@@ -130,7 +210,12 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
             None => args.out.clone(),
         };
         progress.stage(format!("writing {}", out.display()));
-        let written = write_outputs(&out, args.png, &framebuffer, &meta)?;
+        let svg_path = args.svg.as_ref().map(|path| match frames {
+            Some(_) => frame_path(path, frame),
+            None => path.clone(),
+        });
+        let svg = svg_path.as_deref().zip(svg.as_deref());
+        let written = write_outputs(&out, args.png, svg, &framebuffer, &meta)?;
         let (w, h) = (framebuffer.width, framebuffer.height);
         let line = format!(
             "rendered{what} {w}x{h} in {:.1} ms",
@@ -159,18 +244,22 @@ pub fn frame_path(out: &Path, frame: u32) -> PathBuf {
     out.with_file_name(format!("{stem}_{frame:04}.{ext}"))
 }
 
-/// Writes the EXR and, when asked, the PNG beside it (creating the folder) as one set: both are
-/// complete in their temporary files before either replaces an old one (so a failed PNG
-/// leaves the old EXR, and of concurrent runs to one `--out` the last to finish wins both);
-/// returns the paths.
+/// Writes the EXR and, when asked, the PNG beside it and the line drawing's SVG text to its
+/// path (creating the folders) as one set: all are complete in their temporary files before
+/// any replaces an old one (so a failed PNG leaves the old EXR, and of concurrent runs to one
+/// `--out` the last to finish wins all); returns the paths.
 fn write_outputs(
     out: &Path,
     png: bool,
+    svg: Option<(&Path, &str)>,
     framebuffer: &Framebuffer,
     meta: &ExrMetadata,
 ) -> Result<Vec<PathBuf>, Error> {
-    if let Some(dir) = out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+    let svg_dir = svg.and_then(|(path, _)| path.parent());
+    for dir in [out.parent(), svg_dir].into_iter().flatten() {
+        if !dir.as_os_str().is_empty() {
+            std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+        }
     }
     let mut set = FileSet::new();
     set.write_bytes(out, &encode_exr(out, framebuffer, meta)?)?;
@@ -179,6 +268,10 @@ fn write_outputs(
         let png: PathBuf = out.with_extension("png");
         set.write_bytes(&png, &encode_png(&png, framebuffer)?)?;
         written.push(png);
+    }
+    if let Some((path, text)) = svg {
+        set.write_bytes(path, text.as_bytes())?;
+        written.push(path.to_path_buf());
     }
     set.commit()?;
     Ok(written)
