@@ -13,6 +13,7 @@ pub mod deform;
 pub mod frame;
 pub mod framebuffer;
 pub mod gpu_scene;
+pub mod image;
 pub mod mesh;
 pub mod projection;
 pub mod raytrace;
