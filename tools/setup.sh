@@ -11,6 +11,7 @@ packages=(
   libshaderc-dev glslang-dev spirv-tools glslc   # shaderc (static) for build-time GLSL -> SPIR-V
   openexr               # exrinfo/exrheader, to check our EXR files independently
   pkg-config
+  python3-opencv python3-numpy   # OpenCV 4.6 oracle of tests/tests/image_opencv.rs (tests/oracles/opencv_ops.py)
 )
 
 missing=()

@@ -8,6 +8,13 @@ use imsynth_vk::{Context, ContextOptions, Validation};
 /// pass quietly without one.
 #[must_use]
 pub fn gpu_context_with(validation: Validation) -> Context {
+    gpu_context_with_timeout(validation, ContextOptions::default().timeout)
+}
+
+/// As [`gpu_context_with`], with `timeout` as the longest fence wait: for kernels that
+/// lavapipe compiles at their first dispatch, inside the wait (the image kernels).
+#[must_use]
+pub fn gpu_context_with_timeout(validation: Validation, timeout: std::time::Duration) -> Context {
     assert_ne!(
         validation,
         Validation::Off,
@@ -18,7 +25,7 @@ pub fn gpu_context_with(validation: Validation) -> Context {
         device: std::env::var("IMSYNTH_DEVICE")
             .ok()
             .filter(|s| !s.is_empty()),
-        ..ContextOptions::default()
+        timeout,
     };
     match Context::new(&options) {
         Ok(ctx) => ctx,

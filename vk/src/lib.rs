@@ -19,6 +19,7 @@ pub mod debug;
 pub mod deform;
 pub mod driver_raster;
 pub mod error;
+pub mod image;
 pub mod output;
 pub mod pipeline;
 pub mod profile;

@@ -175,9 +175,16 @@ pub fn isqrt_round(s: u32) -> u32 {
     r
 }
 
-/// Direction `atan2(dy, dx)` in degrees in `[0, 360)`.
+/// Direction `atan2(dy, dx)` in degrees in `[0, 360)`; exact on the axes, 0 for a zero
+/// gradient (whatever the signs of the zeros).
 #[must_use]
 pub fn direction_deg(dx: f32, dy: f32) -> f32 {
+    if dy == 0.0 {
+        return if dx < 0.0 { 180.0 } else { 0.0 };
+    }
+    if dx == 0.0 {
+        return if dy > 0.0 { 90.0 } else { 270.0 };
+    }
     let a = dy.atan2(dx).to_degrees();
     if a < 0.0 {
         a + 360.0
