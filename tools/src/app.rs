@@ -40,6 +40,7 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
             Ok(ExitStatus::Ok)
         }
         Command::Deform(args) => crate::commands::deform::deform(args).map(|()| ExitStatus::Ok),
+        Command::Image(args) => crate::commands::image::image(args).map(|()| ExitStatus::Ok),
     }
 }
 

@@ -39,6 +39,37 @@ pub enum Command {
     Mesh(MeshArgs),
     /// Deform an OBJ mesh with a deformation spec (TOML) and write the result as OBJ.
     Deform(DeformArgs),
+    /// Run a chain of image operations (course chapter I) on a PNG or EXR image.
+    Image(ImageArgs),
+}
+
+/// `imsynth image`.
+#[derive(Debug, Args)]
+pub struct ImageArgs {
+    /// Input image: PNG (8- or 16-bit grey, grey+alpha, RGB, RGBA) or EXR.
+    pub input: PathBuf,
+    /// EXR channels to read, e.g. `R,G,B`, `Z`, `normal.x,normal.y,normal.z` (default `R,G,B`).
+    #[arg(long, value_delimiter = ',')]
+    pub channel: Option<Vec<String>>,
+    /// An operation and its `key=value` parameters, e.g. `--op gaussian sigma=2`; repeat for a
+    /// chain (run in order, in one GPU submission). Ops: see docs/image.md. A word without
+    /// `=` starts the next op.
+    #[arg(long = "op", required = true, num_args = 1.., value_names = ["OP", "K=V"],
+          action = clap::ArgAction::Append)]
+    pub ops: Vec<String>,
+    /// Output: PNG for an 8-bit result, EXR for f32 and label results (written whole or not
+    /// at all; its folder is created).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where the chain runs: the GPU kernels or the CPU reference.
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+    /// Print a JSON report (per-op GPU timings, Otsu's threshold, the component table).
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `imsynth deform`.

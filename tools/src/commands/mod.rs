@@ -3,6 +3,7 @@
 pub mod deform;
 pub mod devices;
 pub mod diff;
+pub mod image;
 pub mod mesh;
 pub mod profile;
 pub mod reference;
