@@ -6,25 +6,14 @@
 //! pointwise passes included). Validation stays clean.
 
 use imsynth_kernel::image::{run_chain_with, AnyImage, ImageF32, ImageU8, Op};
-use std::time::Duration;
-
-use imsynth_tests::{assert_no_validation_messages, gpu_context_with_timeout};
+use imsynth_tests::{assert_no_validation_messages, gpu_context};
 use imsynth_vk::image::{GpuImageError, ImageGpu};
-use imsynth_vk::{Context, Validation};
 
 /// f32 outputs: `|gpu - cpu| <= F32_TOLERANCE * max(1, |cpu|)`. The kernels evaluate the same
 /// f32 operations in the same order (`precise`, no contraction); what differs is the driver's
 /// `atan2` (Sobel direction, in degrees: the tolerance is scaled by 360 there) and the order of
 /// the summation of separable filters, which the GPU keeps but the driver may vectorise.
 const F32_TOLERANCE: f32 = 1e-5;
-
-/// A context whose fence wait allows for compilation: lavapipe (Mesa 22.3) compiles a compute
-/// kernel when it is first dispatched, inside the wait, and the pointwise interpreter takes
-/// about 20 s of CPU to compile (a minute on a loaded 2-core machine). Mesa caches the result
-/// on disk, so later runs wait milliseconds.
-fn gpu_context() -> Context {
-    gpu_context_with_timeout(Validation::Standard, Duration::from_secs(600))
-}
 
 /// A deterministic generator (splitmix64).
 struct Rng(u64);

@@ -23,7 +23,8 @@ use imsynth_kernel::raytrace::{
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{
-    assert_no_validation_messages, gpu_context, perspective_camera, triangle_soup,
+    assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
+    perspective_camera, triangle_soup,
 };
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
@@ -263,7 +264,7 @@ fn primary_edge_weight(ts: &TraceScene, i: usize) -> f32 {
     let (x, y) = (i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(
         &ts.accel(),
-        &camera_ray(f, &ts.params, x, y),
+        &camera_ray(&ts.params, x, y),
         f.cull_backfaces != 0,
     );
     if h.tri == NO_HIT {
@@ -282,6 +283,8 @@ fn assert_gpu_equals_cpu(
     let ts = raytrace::prepare(scene, options).expect("prepare");
     let gpu = tracer.render_prepared(&ts).expect("GPU render").framebuffer;
     let cpu = ts.render();
+    assert_framebuffer_finite(&format!("{name} GPU"), &gpu);
+    assert_framebuffer_finite(&format!("{name} CPU"), &cpu);
     let n = cpu.len();
     let mut outliers = 0;
     let (mut max_diff, mut prim_diff) = (0.0_f32, 0);
@@ -298,9 +301,8 @@ fn assert_gpu_equals_cpu(
             continue;
         }
         assert_eq!(gpu.id[i], cpu.id[i], "{name}: pixel {i} id");
-        let diff = (0..4)
-            .map(|c| (gpu.color[i][c] - cpu.color[i][c]).abs())
-            .fold(0.0, f32::max);
+        let diff = max_abs_diff(gpu.color[i], cpu.color[i])
+            .unwrap_or_else(|e| panic!("{name}: pixel {i} colour: {e}"));
         let ddepth = (gpu.depth[i] - cpu.depth[i]).abs();
         assert!(
             gpu.depth[i] == cpu.depth[i] || ddepth <= 1e-5 * cpu.depth[i].abs().max(1.0),
@@ -391,6 +393,8 @@ fn primary_visibility_agrees_with_the_zbuffer() {
         let ts = raytrace::prepare(&s, &local).expect("prepare");
         let rt = tracer.render_prepared(&ts).expect("ray trace").framebuffer;
         let zb = zbuffer.render(&s).expect("z-buffer").framebuffer;
+        assert_framebuffer_finite(&format!("{name} ray tracer"), &rt);
+        assert_framebuffer_finite(&format!("{name} z-buffer"), &zb);
         let n = rt.len();
         let mut disagree = 0;
         for i in 0..n {
@@ -400,9 +404,8 @@ fn primary_visibility_agrees_with_the_zbuffer() {
                     && m(rt.prim[i]).reflectivity == 0.0
                     && m(rt.prim[i]).transparency == 0.0
                 {
-                    let diff = (0..3)
-                        .map(|c| (rt.color[i][c] - zb.color[i][c]).abs())
-                        .fold(0.0, f32::max);
+                    let diff = max_abs_diff(rt.color[i][..3].to_vec(), zb.color[i][..3].to_vec())
+                        .unwrap_or_else(|e| panic!("{name}: pixel {i} colour: {e}"));
                     assert!(
                         diff <= 2e-3,
                         "{name}: pixel {i} colour differs from the z-buffer by {diff}"
@@ -490,16 +493,20 @@ fn single_object_scene(mesh: Mesh, transform: DMat4) -> Scene {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(64))]
+    // A case takes under 5 ms.
+    #![proptest_config(ProptestConfig::with_cases(256))]
     /// From any interior point of a rotated, translated closed sphere, rays through every
-    /// vertex and through points on every edge hit the mesh (CPU reference).
+    /// vertex and through points on every edge hit the mesh (CPU reference), the sphere moved
+    /// up to 3e4 from the origin in any direction (where f32 rounds its vertices to 1/256 of
+    /// a unit, and an edge's midpoint falls off the edge).
     #[test]
     fn no_ray_leaks_through_a_closed_mesh_cpu(
         ax in -1.0_f64..1.0, ay in -1.0_f64..1.0, az in 0.1_f64..1.0, angle in 0.0_f64..std::f64::consts::TAU,
-        tx in -3.0_f64..3.0, ty in -3.0_f64..3.0, tz in -3.0_f64..3.0,
+        tx in -3.0_f64..3.0, ty in -3.0_f64..3.0, tz in -3.0_f64..3.0, far in 0_i32..=4,
         ox in -0.4_f32..0.4, oy in -0.4_f32..0.4, oz in -0.4_f32..0.4,
     ) {
-        let transform = DMat4::from_translation(DVec3::new(tx, ty, tz)) * DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle);
+        let t = DVec3::new(tx, ty, tz) * 10.0_f64.powi(far);
+        let transform = DMat4::from_translation(t) * DMat4::from_axis_angle(DVec3::new(ax, ay, az).normalize(), angle);
         let mesh = sphere(DVec3::ZERO, 1.0, 8, 11).expect("sphere");
         let ts = raytrace::prepare(&single_object_scene(mesh.clone(), transform), &TraceOptions::default()).expect("prepare");
         let o = transform.transform_point3(DVec3::new(f64::from(ox), f64::from(oy), f64::from(oz))).as_vec3();
@@ -637,7 +644,7 @@ fn ray_queries_equal_cpu_on_a_triangle_soup() {
 /// Hit point of the primary ray of pixel `i` (CPU).
 fn primary_point(ts: &TraceScene, i: usize) -> Option<(Vec3, u32)> {
     let f = &ts.prepared.params;
-    let r = camera_ray(f, &ts.params, i as u32 % f.width, i as u32 / f.width);
+    let r = camera_ray(&ts.params, i as u32 % f.width, i as u32 / f.width);
     let h = closest_hit(&ts.accel(), &r, false);
     (h.tri != NO_HIT).then(|| {
         (
