@@ -13,6 +13,7 @@ packages=(
   pkg-config
   xvfb                  # imsynth view's tests: a virtual X display (its -fbdir screen dump is the screenshot)
   libx11-6 libx11-xcb1 libxkbcommon-x11-0 libxcursor1 libxrandr2 libxi6   # loaded at run time by winit (X11)
+  python3-opencv python3-numpy   # OpenCV 4.6 oracle of tests/tests/image_opencv.rs (tests/oracles/opencv_ops.py)
 )
 
 missing=()

@@ -15,6 +15,7 @@ pub mod frame;
 pub mod framebuffer;
 pub mod gpu_scene;
 pub mod line_drawing;
+pub mod image;
 pub mod mesh;
 pub mod place;
 pub mod orbit;

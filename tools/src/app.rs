@@ -43,6 +43,7 @@ pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
         Command::Deform(args) => crate::commands::deform::deform(args).map(|()| ExitStatus::Ok),
         Command::View(args) => crate::commands::view::view(args).map(|()| ExitStatus::Ok),
         Command::Dmc(args) => crate::commands::dmc::dmc(args).map(|()| ExitStatus::Ok),
+        Command::Image(args) => crate::commands::image::image(args).map(|()| ExitStatus::Ok),
     }
 }
 
