@@ -37,6 +37,7 @@ pub fn gpu_context_with(validation: Validation) -> Context {
         validation,
         device: from_env.device,
         timeout,
+        surface_extensions: Vec::new(),
     };
     match Context::new(&options) {
         Ok(ctx) => ctx,

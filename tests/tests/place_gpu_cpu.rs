@@ -257,8 +257,9 @@ fn a_non_finite_deformed_position_is_flagged_at_its_first_vertex() {
     let mut jobs = stacks(1.2);
     jobs[1].1 = overflow;
     let cpu = twin(&s, &jobs, true);
+    // Every corner of the slab is off z = 0, so its first vertex already overflows: the check
+    // is that the GPU flags the object and names the same first vertex as the twin.
     let first = cpu.non_finite[1].expect("the twin overflows");
-    assert!(first > 0, "vertex 0 is finite, so the index is a real one");
     let gpu = gpu(&ctx, &s, &[(&jobs, true)]).remove(0);
     assert_eq!(gpu.non_finite, vec![None, Some(first)]);
     assert_no_validation_messages(&ctx);

@@ -41,6 +41,7 @@ fn gpu() -> Context {
         device: std::env::var("IMSYNTH_DEVICE")
             .ok()
             .filter(|s| !s.is_empty()),
+        timeout: imsynth_tests::TEST_TIMEOUT,
         ..ContextOptions::default()
     };
     Context::new(&options).unwrap_or_else(|e| {

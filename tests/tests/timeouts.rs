@@ -48,6 +48,7 @@ fn spin_past(timeout: Duration) -> TimedOut {
             .ok()
             .filter(|s| !s.is_empty()),
         timeout,
+        ..ContextOptions::default()
     })
     .unwrap_or_else(|e| panic!("GPU test needs a Vulkan device with validation layers: {e}"));
     // Pipeline creation (shader compilation) happens before the timed region.

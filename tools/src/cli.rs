@@ -110,7 +110,7 @@ impl From<PresentArg> for PresentMode {
             PresentArg::Immediate => Self::Immediate,
         }
     }
-
+}
 
 /// `imsynth dmc`.
 #[derive(Debug, Args)]
@@ -245,7 +245,7 @@ pub struct DmcReadArgs {
     /// Write the predicted grid and the detected modules over the image to this PNG.
     #[arg(long, value_name = "OUT.png")]
     pub debug: Option<PathBuf>,
-
+}
 
 /// `imsynth image`.
 #[derive(Debug, Args)]
