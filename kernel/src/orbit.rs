@@ -114,7 +114,7 @@ pub fn pivot(scene: &Scene) -> DVec3 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::look_at;
+    use crate::reference_frame::look_at;
 
     fn perspective_camera() -> Camera {
         Camera {

@@ -8,9 +8,9 @@ use imsynth_kernel::deform::barr::{Taper, Twist};
 use imsynth_kernel::deform::control::ControlFunction;
 use imsynth_kernel::deform::gpu::GpuStack;
 use imsynth_kernel::deform::{Axis, DeformError, Deformation, ResolvedStack};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::perspective_fov;
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode};
 

@@ -66,10 +66,10 @@ pub fn assert_no_validation_messages(ctx: &Context) {
 }
 
 use glam::{DMat4, DVec3, Vec2, Vec3};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::Mesh;
 use imsynth_kernel::projection::perspective_fov;
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode};
 

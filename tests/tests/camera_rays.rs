@@ -8,12 +8,12 @@
 //! change nothing); disagreements with the z-buffer must lie on projected triangle edges.
 
 use glam::{DMat4, DVec2, DVec3, DVec4, Vec3};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, torus, Mesh};
 use imsynth_kernel::projection::{self as proj, ViewBox};
 use imsynth_kernel::raytrace::whitted::camera_ray;
 use imsynth_kernel::raytrace::{self, TraceOptions, TraceScene};
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Scene, ShadingMode};
 use imsynth_kernel::terrain::{fractal_heightfield, tin_mesh, Subdivision};
 use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};

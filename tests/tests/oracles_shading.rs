@@ -12,11 +12,11 @@
 //!   rounding of the rotated coordinates.
 
 use glam::{DMat4, DVec3, DVec4, Vec2, Vec3};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, unit_cube, Mesh};
 use imsynth_kernel::projection as proj;
 use imsynth_kernel::raytrace::{self, TraceOptions};
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_kernel::zbuffer;

@@ -12,7 +12,6 @@
 //! triangle edge (the z-buffer snaps vertices to 1/256 pixel).
 
 use glam::{DMat4, DVec3, DVec4, Vec2, Vec3};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::mesh::{sphere, subdivided_cube, torus, unit_cube, Mesh};
 use imsynth_kernel::projection::{self as proj, ViewBox};
@@ -20,6 +19,7 @@ use imsynth_kernel::raytrace::whitted::camera_ray;
 use imsynth_kernel::raytrace::{
     self, closest_hit, occluded, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{

@@ -3,9 +3,9 @@
 //! validation clean.
 
 use glam::{DMat4, DVec3, Vec2, Vec3};
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::{self as proj, OrthoView, ViewBox};
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Scene};
 use imsynth_kernel::scene::{Material, ShadingMode, Texture};
 use imsynth_kernel::zbuffer::coverage::cover;

@@ -7,13 +7,13 @@
 //! figure is the median of `RUNS` runs after one warm-up. The 1M scene traces a quarter of the
 //! pixels (every other row and column) so the run stays short on lavapipe.
 
-use imsynth_kernel::frame::look_at;
 use imsynth_kernel::mesh::{sphere, Mesh};
 use imsynth_kernel::projection::perspective_fov;
 use imsynth_kernel::raytrace::whitted::{camera_ray, shadow_ray};
 use imsynth_kernel::raytrace::{
     closest_hit, occluded, prepare, Hit, Ray, TraceOptions, TraceScene, NO_HIT,
 };
+use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode};
 use imsynth_vk::raytrace::RayTracer;

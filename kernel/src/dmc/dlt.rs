@@ -413,7 +413,7 @@ fn homography_projection(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::frame::look_at;
+    use crate::reference_frame::look_at;
     use glam::DMat4;
     use proptest::prelude::*;
 

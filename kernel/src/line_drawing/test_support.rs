@@ -5,9 +5,9 @@ use glam::{DMat4, DQuat, DVec3, Vec3};
 use super::classify::classify;
 use super::virtual_light::LineConfig;
 use super::{world_position, Frame, LineDrawing};
-use crate::frame::look_at;
 use crate::mesh::{sphere, subdivided_cube, torus, Mesh};
 use crate::projection::{orthographic, perspective_fov};
+use crate::reference_frame::look_at;
 use crate::scene::{Camera, Object, Scene};
 use crate::scene::{Light, Material, ShadingMode};
 

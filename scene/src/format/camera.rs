@@ -1,5 +1,5 @@
 //! `[camera]` to `kernel::scene::Camera`: a placement (look-at, the course's observer, or a
-//! PHIGS view) and a projection (Course VI.3; `kernel::frame`, `kernel::projection`).
+//! PHIGS view) and a projection (Course VI.3; `kernel::reference_frame`, `kernel::projection`).
 //!
 //! Parallel projections other than the front view are defined by the course relative to the
 //! world axes, for an observer looking down -z from +z. Here the placement plays that front
@@ -11,12 +11,12 @@
 //! shear into `Camera::projection`.
 
 use glam::{DMat4, DVec3, DVec4};
-use imsynth_kernel::frame::{look_at, observer_view, PhigsView};
 use imsynth_kernel::projection::{
     axonometric_rotation, dimetric_angles, frustum, oblique_shear, orthographic, perspective_fov,
     perspective_screen_distance, OrthoView, ProjectionError, CABINET_RATIO, CAVALIER_RATIO,
     ISOMETRIC_PHI, ISOMETRIC_THETA,
 };
+use imsynth_kernel::reference_frame::{look_at, observer_view, PhigsView};
 use imsynth_kernel::scene::Camera;
 use imsynth_kernel::transform::Transform3;
 
@@ -354,7 +354,7 @@ fn window(path: &FieldPath, w: [f64; 4], layout: &str) -> Result<[f64; 4], Inval
     Ok(w)
 }
 
-/// The camera of a PHIGS view (thesis App. A.5; `kernel::frame::PhigsView`): world to view
+/// The camera of a PHIGS view (thesis App. A.5; `kernel::reference_frame::PhigsView`): world to view
 /// with the PRP at the origin, and either the off-axis frustum through the window (perspective)
 /// or the shear that sends the direction of projection to -z, fixing the view plane
 /// `z = -d`, followed by the orthographic box of the window (parallel; Foley et al. §6.5).
