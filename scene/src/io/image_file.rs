@@ -22,12 +22,13 @@ use exr::prelude::{
     ReadChannels, ReadLayers, SmallVec, Text, Vec2, WritableImage,
 };
 use image::codecs::png::PngEncoder;
-use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageReader, Limits};
+use image::{DynamicImage, ExtendedColorType, ImageEncoder};
 use imsynth_kernel::image::{AnyImage, ImageF32, ImageU8};
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
 use crate::io::atomic_write::{write_atomically, write_bytes_atomically};
+use crate::io::png::decode_image;
 
 fn invalid(path: &Path, reason: impl Into<String>) -> ImageIoError {
     ImageIoError::Invalid {
@@ -64,16 +65,7 @@ pub fn read_image(path: &Path, channels: Option<&[String]>) -> Result<AnyImage, 
 }
 
 fn read_png(bytes: &[u8], path: &Path) -> Result<AnyImage, ImageIoError> {
-    let mut reader = ImageReader::new(Cursor::new(bytes))
-        .with_guessed_format()
-        .map_err(FileError::on("read", path))?;
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_IMAGE_SIDE);
-    limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    reader.limits(limits);
-    let decoded = reader
-        .decode()
-        .map_err(|e| invalid(path, format!("not a readable image: {e}")))?;
+    let decoded = decode_image(Cursor::new(bytes), path)?;
     let (w, h) = (decoded.width(), decoded.height());
     let shape_err = |e: imsynth_kernel::image::ImageError| invalid(path, e.to_string());
     let image = match decoded {

@@ -6,11 +6,11 @@
 //! decode `s <= 0.04045 ? s / 12.92 : ((s + 0.055) / 1.055)^2.4`. Alpha is linear in both.
 
 use std::fs::File;
-use std::io::BufReader;
+use std::io::{BufRead, BufReader, Seek};
 use std::path::Path;
 
 use image::codecs::png::PngEncoder;
-use image::{ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
+use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::Texture;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
@@ -72,22 +72,8 @@ fn alpha_to_8(alpha: f32) -> u8 {
 /// [`ImageIoError::File`] when the file cannot be opened or read, [`ImageIoError::Invalid`] when
 /// it is not a decodable image or a side exceeds `MAX_IMAGE_SIDE`.
 pub fn load_texture(path: &Path) -> Result<Texture, ImageIoError> {
-    let invalid = |reason: String| ImageIoError::Invalid {
-        path: path.to_path_buf(),
-        reason,
-    };
     let file = File::open(path).map_err(FileError::on("open", path))?;
-    let mut reader = ImageReader::new(BufReader::new(file))
-        .with_guessed_format()
-        .map_err(FileError::on("read", path))?;
-    let mut limits = Limits::default();
-    limits.max_image_width = Some(MAX_IMAGE_SIDE);
-    limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    reader.limits(limits);
-    let image = reader.decode().map_err(|e| match e {
-        ImageError::IoError(source) => FileError::on("read", path)(source).into(),
-        other => invalid(other.to_string()),
-    })?;
+    let image = decode_image(BufReader::new(file), path)?;
     let rgba = image.to_rgba8();
     let lut: Vec<f32> = (0..=255u8)
         .map(|s| srgb_decode(f32::from(s) / 255.0))
@@ -163,6 +149,37 @@ pub fn encode_png(path: &Path, framebuffer: &Framebuffer) -> Result<Vec<u8>, Ima
         .write_image(&rgba, w, h, ExtendedColorType::Rgba8)
         .map_err(|e| encode(e.to_string()))?;
     Ok(bytes)
+}
+
+/// Decodes an image (any format the `image` crate was built with: PNG here) from `reader`,
+/// refusing a side over `MAX_IMAGE_SIDE` before any pixel is allocated. The one image decoder of
+/// the project: textures, `imsynth image` and `imsynth dmc read` all read through it.
+///
+/// # Errors
+/// [`ImageIoError::File`] when reading fails, [`ImageIoError::Invalid`] naming `path` for a
+/// truncated file ("truncated image") or anything the decoder refuses ("not a readable image").
+pub fn decode_image<R: BufRead + Seek>(
+    reader: R,
+    path: &Path,
+) -> Result<DynamicImage, ImageIoError> {
+    let invalid = |reason: String| ImageIoError::Invalid {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let mut reader = ImageReader::new(reader)
+        .with_guessed_format()
+        .map_err(FileError::on("read", path))?;
+    let mut limits = Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    reader.limits(limits);
+    reader.decode().map_err(|e| match e {
+        ImageError::IoError(source) if source.kind() == std::io::ErrorKind::UnexpectedEof => {
+            invalid(format!("truncated image: {source}"))
+        }
+        ImageError::IoError(source) => FileError::on("read", path)(source).into(),
+        other => invalid(format!("not a readable image: {other}")),
+    })
 }
 
 #[cfg(test)]

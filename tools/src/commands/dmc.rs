@@ -8,13 +8,13 @@ use std::io::{BufReader, Write};
 use std::path::{Path, PathBuf};
 
 use image::codecs::png::PngEncoder;
-use image::{ExtendedColorType, ImageEncoder, ImageError, ImageReader};
+use image::{ExtendedColorType, ImageEncoder, ImageError};
 use imsynth_kernel::dmc::{
     generate, overlay::overlay, read_with, Cpu, Degradations, GenerateOptions, GreyImage,
     ReadOptions, Style,
 };
-use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 use imsynth_scene::io::atomic_write::write_atomically;
+use imsynth_scene::io::png::decode_image;
 use imsynth_scene::{Error, FileError, ImageIoError};
 
 use crate::cli::{DmcArgs, DmcCommand, DmcGenerateArgs, DmcReadArgs, DmcStyleArg};
@@ -111,25 +111,8 @@ fn read_command(a: &DmcReadArgs) -> Result<(), Error> {
 
 /// Reads an image file as 8-bit grey (luma of a colour image).
 fn read_grey(path: &Path) -> Result<GreyImage, Error> {
-    let invalid = |reason: String| ImageIoError::Invalid {
-        path: path.to_path_buf(),
-        reason,
-    };
     let file = File::open(path).map_err(FileError::on("open", path))?;
-    let mut reader = ImageReader::new(BufReader::new(file))
-        .with_guessed_format()
-        .map_err(FileError::on("read", path))?;
-    let mut limits = image::Limits::default();
-    limits.max_image_width = Some(MAX_IMAGE_SIDE);
-    limits.max_image_height = Some(MAX_IMAGE_SIDE);
-    reader.limits(limits);
-    let decoded = reader.decode().map_err(|e| match e {
-        ImageError::IoError(source) if source.kind() == std::io::ErrorKind::UnexpectedEof => {
-            invalid(format!("truncated image: {source}"))
-        }
-        ImageError::IoError(source) => ImageIoError::from(FileError::on("read", path)(source)),
-        other => invalid(other.to_string()),
-    })?;
+    let decoded = decode_image(BufReader::new(file), path)?;
     let grey = decoded.to_luma8();
     Ok(GreyImage {
         width: grey.width(),
