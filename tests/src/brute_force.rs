@@ -26,21 +26,7 @@ impl Soup {
     #[must_use]
     pub fn new(tris: Vec<[Vec3; 3]>, options: &BvhOptions) -> Self {
         let bvh = build(&tris, options).expect("BVH of finite triangles");
-        let ordered = bvh
-            .order
-            .iter()
-            .map(|&i| {
-                let [v0, v1, v2] = tris[i as usize].map(|v| v.to_array());
-                RtTriangle {
-                    v0,
-                    tri: i,
-                    v1,
-                    pad0: 0,
-                    v2,
-                    pad1: 0,
-                }
-            })
-            .collect();
+        let ordered = RtTriangle::in_leaf_order(&tris, &bvh.order);
         Self { tris, bvh, ordered }
     }
 

@@ -24,6 +24,28 @@ pub struct RtTriangle {
     pub pad1: u32,
 }
 
+impl RtTriangle {
+    /// The triangles `world` in BVH leaf `order` (`Bvh::order`), each tagged with its index
+    /// in `world`: the triangle buffer the traversal reads.
+    #[must_use]
+    pub fn in_leaf_order(world: &[[glam::Vec3; 3]], order: &[u32]) -> Vec<Self> {
+        order
+            .iter()
+            .map(|&i| {
+                let [v0, v1, v2] = world[i as usize].map(|v| v.to_array());
+                Self {
+                    v0,
+                    tri: i,
+                    v1,
+                    pad0: 0,
+                    v2,
+                    pad1: 0,
+                }
+            })
+            .collect()
+    }
+}
+
 /// The ray-tracing part of a material (GLSL `RtMaterial`, 16 bytes), parallel to
 /// `gpu_scene::layout::GpuMaterial` (same index).
 #[repr(C)]

@@ -161,21 +161,7 @@ pub fn prepare(scene: &Scene, options: &TraceOptions) -> Result<TraceScene, Trac
         .ok_or(TraceError::Camera)?;
     let world = world_triangles(&prepared);
     let bvh = build(&world, &options.bvh)?;
-    let triangles = bvh
-        .order
-        .iter()
-        .map(|&i| {
-            let [v0, v1, v2] = world[i as usize].map(|v| v.to_array());
-            RtTriangle {
-                v0,
-                tri: i,
-                v1,
-                pad0: 0,
-                v2,
-                pad1: 0,
-            }
-        })
-        .collect();
+    let triangles = RtTriangle::in_leaf_order(&world, &bvh.order);
     let [ray_origin, origin_dx, origin_dy, ray_dir, dir_dx, dir_dy, near_a, near_b, far_a, far_b] =
         rays;
     let params = TraceParams {
