@@ -724,8 +724,12 @@ fn unsupported(op: &Op, image: &AnyImage, what: &str) -> ImageError {
     }
 }
 
-/// Looks up operand `name` among `input` and `operands`.
-fn operand_image<'a>(
+/// Looks up operand `name` among `input` and `operands` (the CPU chain and the GPU chain's
+/// host-side check both use it).
+///
+/// # Errors
+/// [`ImageError::UnknownOperand`] listing the known names.
+pub fn operand_image<'a>(
     op: &Op,
     name: &str,
     input: &'a AnyImage,

@@ -32,6 +32,7 @@ use imsynth_kernel::image::histogram::Normalize;
 use imsynth_kernel::image::label::{Component, ComponentSums, Connectivity};
 use imsynth_kernel::image::morphology::{Element, MorphOp};
 use imsynth_kernel::image::noise::{gauss_table, salt_pepper_thresholds, seed_key, NoiseKind};
+use imsynth_kernel::image::op::operand_image;
 use imsynth_kernel::image::segment::{
     threshold_params_u8, AdaptiveMethod, AdaptiveThreshold, Otsu, ThresholdType,
 };
@@ -293,23 +294,7 @@ impl<'c> ImageGpu<'c> {
         let mut kind = (input.sample_type(), input.channels());
         for op in ops {
             if let Some(name) = op.operand_name() {
-                let other = if name == "input" {
-                    input
-                } else {
-                    operands
-                        .iter()
-                        .find(|(n, _)| *n == name)
-                        .map(|(_, i)| *i)
-                        .ok_or_else(|| {
-                            let mut known = vec!["input"];
-                            known.extend(operands.iter().map(|(n, _)| *n));
-                            ImageError::UnknownOperand {
-                                op: op.name(),
-                                name: name.into(),
-                                known: known.join(", "),
-                            }
-                        })?
-                };
+                let other = operand_image(op, name, input, operands)?;
                 let expected = AnyImageKind {
                     width: input.width(),
                     height: input.height(),
