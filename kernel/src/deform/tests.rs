@@ -26,6 +26,19 @@ fn close3(a: DVec3, b: DVec3, tol: f64) -> bool {
     (a - b).abs().max_element() <= tol * (1.0 + b.abs().max_element())
 }
 
+/// Whether two cylindrical control points `(r, a, h)` are the same to `tol`: radius and height
+/// within `tol`, the arc `|r| da` within `tol` and the angle not wrapped. Near the axis the
+/// angle of a point is ill-conditioned (world rounding of 1e-16 turns a point at r = 1e-8 by
+/// 1e-8), so the angle alone is compared through its arc.
+fn same_cylindrical_point(a: DVec3, b: DVec3, tol: f64) -> bool {
+    let scale = 1.0 + b.abs().max_element();
+    let da = (a.y - b.y).abs();
+    (a.x - b.x).abs() <= tol * scale
+        && (a.z - b.z).abs() <= tol * scale
+        && da * a.x.abs() <= tol * scale
+        && da < 1e-3
+}
+
 fn stack_of(d: Deformation) -> ResolvedStack {
     ResolvedStack::composition(vec![d]).expect("valid deformation")
 }
@@ -219,7 +232,7 @@ proptest! {
         let identity = Twist { axis: Axis::Z, f: ControlFunction::constant(0.0) };
         let same = grid.deformed_by(&identity).expect("finite");
         for (a, b) in grid.points().iter().zip(same.points()) {
-            prop_assert!(close3(*a, *b, 1e-9), "{a} -> {b}");
+            prop_assert!(same_cylindrical_point(*a, *b, 1e-9), "{a} -> {b}");
         }
     }
 
@@ -830,4 +843,31 @@ fn bad_input_is_rejected_without_panics() {
         f: ControlFunction::constant(1e300),
     };
     assert!(GpuStack::new(&stack_of(Deformation::Twist(huge))).is_err());
+}
+
+#[test]
+fn cylindrical_identity_near_the_axis_keeps_each_point_to_rounding() {
+    // A control point 1e-8 grid units off the axis: its world position is rounded to about
+    // 1e-16, which moves its angle by about 1e-8 (CI drew such a point and the old per-coordinate
+    // check at 1e-9 failed). The point itself stays put to rounding: same radius and height, and
+    // an arc r * da far below 1e-9.
+    let mut grid = CylindricalFfd::around(
+        DVec3::new(0.2, -0.1, 0.3),
+        DVec3::new(0.3, 0.5, 0.8).normalize(),
+        1.7,
+        3.1,
+        [1, 5, 1],
+    )
+    .expect("valid");
+    let identity = Twist {
+        axis: Axis::Z,
+        f: ControlFunction::constant(0.0),
+    };
+    for r in [1e-8, 1e-7, -1e-7, 1e-5, 0.25] {
+        assert!(grid.set_point(0, 2, 1, DVec3::new(r, 2.3, 1.1)));
+        let same = grid.deformed_by(&identity).expect("finite");
+        let idx = grid.index(0, 2, 1).expect("in range");
+        let (a, b) = (grid.points()[idx], same.points()[idx]);
+        assert!(same_cylindrical_point(a, b, 1e-9), "r = {r:e}: {a} -> {b}");
+    }
 }
