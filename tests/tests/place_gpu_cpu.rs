@@ -9,7 +9,7 @@
 use glam::{DMat4, DQuat, DVec3};
 use imsynth_kernel::deform::barr::{Bend, Taper, Twist};
 use imsynth_kernel::deform::gpu::{deform_vertices, GpuStack};
-use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, ResolvedStack};
+use imsynth_kernel::deform::{Axis, ControlFunction, Deformation, Extension, ResolvedStack};
 use imsynth_kernel::gpu_scene::layout::TriInfo;
 use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::{sphere, subdivided_cube};
@@ -245,21 +245,29 @@ fn deformation_and_placement_in_one_batch_match_the_twin_frame_after_frame() {
 fn a_non_finite_deformed_position_is_flagged_at_its_first_vertex() {
     let ctx = gpu_context();
     let s = scene();
-    // Two tapers of slope 1e30 each overflow f32 away from z = 0 (x 1e30 1e30 z^2).
-    let huge = |slope| {
+    // Two tapers f(z) = 1 + 1e30 z on [0, 1], clamped to f(0) = 1 below: vertices with z > 0
+    // overflow f32 (x 1e30 1e30 z^2), those with z <= 0 are only placed. The slab's first
+    // vertices lie at z = -0.5, so the first overflowing index is a later one, and the GPU must
+    // find that same vertex.
+    let huge = || {
         Deformation::Taper(Taper {
             axis: Axis::Z,
-            f: ControlFunction::linear(1.0, slope),
+            f: ControlFunction::linear(1.0, 1e30).on(0.0, 1.0, Extension::Clamp),
             g: ControlFunction::constant(1.0),
         })
     };
-    let overflow = ResolvedStack::composition(vec![huge(1e30), huge(1e30)]).expect("valid");
+    let overflow = ResolvedStack::composition(vec![huge(), huge()]).expect("valid");
     let mut jobs = stacks(1.2);
     jobs[1].1 = overflow;
     let cpu = twin(&s, &jobs, true);
-    // Every corner of the slab is off z = 0, so its first vertex already overflows: the check
-    // is that the GPU flags the object and names the same first vertex as the twin.
     let first = cpu.non_finite[1].expect("the twin overflows");
+    assert!(
+        first > 0,
+        "the first overflowing vertex is a later one, not {first}"
+    );
+    let mesh = &s.objects[2].mesh;
+    assert!(mesh.positions[first as usize].z > 0.0);
+    assert!(mesh.positions[..first as usize].iter().all(|p| p.z <= 0.0));
     let gpu = gpu(&ctx, &s, &[(&jobs, true)]).remove(0);
     assert_eq!(gpu.non_finite, vec![None, Some(first)]);
     assert_no_validation_messages(&ctx);
