@@ -271,6 +271,10 @@ pub struct ImageArgs {
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
     #[arg(long)]
     pub device: Option<String>,
+    /// Also write a PNG plot of the histograms of the input and of the result (before above
+    /// after), written with `--out` as one set.
+    #[arg(long, value_name = "OUT.png")]
+    pub histogram: Option<PathBuf>,
     /// Print a JSON report (per-op GPU timings, Otsu's threshold, the component table).
     #[arg(long)]
     pub json: bool,

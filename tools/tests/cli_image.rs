@@ -193,6 +193,7 @@ fn bad_input_fails_with_one_line_and_no_output() {
     let o = s(&out);
     let i = s(&input);
     let t = s(&text);
+    let h = s(&dir.join("plot.jpg"));
     let cases: Vec<(Vec<&str>, i32, &[&str])> = vec![
         (
             vec!["image", "missing.png", "--op", "gray", "--out", &o],
@@ -233,10 +234,75 @@ fn bad_input_fails_with_one_line_and_no_output() {
             &[".exr"],
         ),
         (vec!["image", &i, "--op", "hsv", "--out", &o], 2, &["hsv"]),
+        (
+            vec![
+                "image",
+                &i,
+                "--op",
+                "equalize",
+                "--out",
+                &o,
+                "--histogram",
+                &h,
+            ],
+            2,
+            &["--histogram", "PNG"],
+        ),
+        (
+            vec![
+                "image",
+                &i,
+                "--op",
+                "equalize",
+                "--out",
+                &o,
+                "--histogram",
+                &o,
+            ],
+            2,
+            &["--histogram", "same path"],
+        ),
     ];
     for (args, code, fragments) in cases {
         let r = run(&args);
         assert_fails(&r, code, fragments);
         assert!(!out.exists(), "{args:?} left {o}");
     }
+}
+
+#[test]
+fn histogram_plot_is_written_with_the_result() {
+    // Equalisation with --histogram: the result is the same file as without it, and the plot
+    // beside it is an 800x600 RGB PNG whose two panels differ (before and after).
+    let dir = scratch("histogram");
+    let input = dir.join("in.png");
+    write_png(&input, &grey());
+    let plain = dir.join("plain.png");
+    let out = dir.join("eq.png");
+    let plot = dir.join("plots/eq_histogram.png");
+    let r = run(&["image", &s(&input), "--op", "equalize", "--out", &s(&plain)]);
+    assert_code(&r, 0);
+    let r = run(&[
+        "image",
+        &s(&input),
+        "--op",
+        "equalize",
+        "--out",
+        &s(&out),
+        "--histogram",
+        &s(&plot),
+    ]);
+    assert_code(&r, 0);
+    assert!(r.stdout.contains("eq_histogram.png"), "{}", r.stdout);
+    assert_eq!(read_png(&out), read_png(&plain));
+    let picture = image::open(&plot).unwrap().into_rgb8();
+    assert_eq!(picture.dimensions(), (800, 600));
+    let (w, h) = picture.dimensions();
+    let half = (w * 3 * h / 2) as usize;
+    let raw = picture.into_raw();
+    assert_ne!(
+        raw[..half],
+        raw[half..],
+        "the before and after panels are the same"
+    );
 }

@@ -27,7 +27,7 @@ use imsynth_kernel::image::{AnyImage, ImageF32, ImageU8};
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
-use crate::io::atomic_write::{write_atomically, write_bytes_atomically};
+use crate::io::atomic_write::FileSet;
 use crate::io::png::decode_image;
 
 fn invalid(path: &Path, reason: impl Into<String>) -> ImageIoError {
@@ -188,9 +188,20 @@ fn read_exr_channels(
 /// label images, atomically.
 ///
 /// # Errors
+/// As [`stage_image`], and [`ImageIoError::File`] when the file cannot be renamed into place.
+pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
+    let mut set = FileSet::new();
+    stage_image(&mut set, path, image)?;
+    Ok(set.commit()?)
+}
+
+/// Writes `image` into the file set `set` (renamed to `path` with the set's other files at
+/// its commit): PNG for 8-bit images, EXR (by the `.exr` extension) for f32 and label images.
+///
+/// # Errors
 /// [`ImageIoError::Encode`] for an image the format cannot hold (f32 or labels as PNG, 8-bit
 /// as EXR) or an encoder failure, [`ImageIoError::File`] when it cannot be written.
-pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
+pub fn stage_image(set: &mut FileSet, path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
     let encode = |reason: String| ImageIoError::Encode {
         path: path.to_path_buf(),
         reason,
@@ -207,7 +218,7 @@ pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
             PngEncoder::new(&mut png)
                 .write_image(i.data(), i.width(), i.height(), kind)
                 .map_err(|e| encode(e.to_string()))?;
-            write_bytes_atomically(path, &png)?;
+            set.write_bytes(path, &png)?;
             Ok(())
         }
         (AnyImage::U8(_), true) => Err(encode(
@@ -234,9 +245,10 @@ pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
                     (*n, FlatSamples::F32(plane))
                 })
                 .collect();
-            write_exr_channels(path, i.width(), i.height(), channels)
+            write_exr_channels(set, path, i.width(), i.height(), channels)
         }
         (AnyImage::U32(i), true) => write_exr_channels(
+            set,
             path,
             i.width(),
             i.height(),
@@ -246,6 +258,7 @@ pub fn write_image(path: &Path, image: &AnyImage) -> Result<(), ImageIoError> {
 }
 
 fn write_exr_channels(
+    set: &mut FileSet,
     path: &Path,
     width: u32,
     height: u32,
@@ -267,7 +280,7 @@ fn write_exr_channels(
         AnyChannels::sort(list),
     );
     let file = ExrFile::from_layer(layer);
-    write_atomically(path, |writer| {
+    set.write(path, |writer| {
         file.write().to_buffered(writer).map_err(|e| match e {
             exr::error::Error::Io(source) => FileError::on("write", path)(source).into(),
             other => ImageIoError::Encode {

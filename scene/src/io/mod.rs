@@ -3,6 +3,7 @@
 
 pub mod atomic_write;
 pub mod exr;
+pub mod histogram_plot;
 pub mod image_file;
 pub mod obj;
 pub mod obj_deform;

@@ -1,4 +1,5 @@
-//! `imsynth image IN.(png|exr) --op OP [k=v ...] [--op ...] --out OUT.(png|exr)`: a chain of
+//! `imsynth image IN.(png|exr) --op OP [k=v ...] [--op ...] --out OUT.(png|exr) [--histogram
+//! PLOT.png]`: a chain of
 //! the image operations of course chapter I (`imsynth_kernel::image::Op`) on the GPU kernels
 //! (`imsynth_vk::image`, one submission) or the CPU reference. Files through
 //! `imsynth_scene::io::image_file`. Bad ops or parameters exit 2, unreadable files 74,
@@ -6,8 +7,11 @@
 
 use std::time::Instant;
 
+use imsynth_kernel::image::histogram::plot_data;
 use imsynth_kernel::image::{run_chain, Component, Op, SampleType};
-use imsynth_scene::io::image_file::{read_image, write_image};
+use imsynth_scene::io::atomic_write::FileSet;
+use imsynth_scene::io::histogram_plot::encode_histogram_plot;
+use imsynth_scene::io::image_file::{read_image, stage_image};
 use imsynth_scene::render::Backend;
 use imsynth_scene::{Error, FileError};
 use imsynth_vk::image::{GpuImageError, ImageGpu};
@@ -65,6 +69,23 @@ pub fn image(args: &ImageArgs) -> Result<(), Error> {
         ));
     }
     let ops = parse_ops(&args.ops)?;
+    if let Some(plot) = &args.histogram {
+        if !plot
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+        {
+            return Err(Error::Request(format!(
+                "--histogram {}: the plot is a PNG (give OUT.png)",
+                plot.display()
+            )));
+        }
+        if *plot == args.out {
+            return Err(Error::Request(format!(
+                "--histogram {}: the same path as --out",
+                plot.display()
+            )));
+        }
+    }
     let progress = Progress::new();
     progress.stage(format!("reading {}", args.input.display()));
     let input = read_image(&args.input, args.channel.as_deref())?;
@@ -116,18 +137,28 @@ pub fn image(args: &ImageArgs) -> Result<(), Error> {
             output.shape()
         )));
     }
-    if let Some(dir) = args.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+    let names: Vec<&str> = ops.iter().map(Op::name).collect();
+    let mut files = FileSet::new();
+    for path in std::iter::once(&args.out).chain(&args.histogram) {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(FileError::on("create the folder", dir))?;
+        }
     }
     progress.stage(format!("writing {}", args.out.display()));
-    write_image(&args.out, &output)?;
+    stage_image(&mut files, &args.out, &output)?;
+    if let Some(plot) = &args.histogram {
+        let (before, after) = plot_data(&input, &output);
+        let png = encode_histogram_plot(plot, &before, &after, &names.join(" -> "))?;
+        files.write_bytes(plot, &png)?;
+    }
+    files.commit()?;
     drop(progress);
     if args.json {
         let report = json!({
             "input": args.input.display().to_string(),
             "output": args.out.display().to_string(),
             "device": device,
-            "ops": ops.iter().map(Op::name).collect::<Vec<_>>(),
+            "ops": names,
             "shape": output.shape(),
             "milliseconds": elapsed.as_secs_f64() * 1e3,
             "timings": timings
@@ -155,6 +186,9 @@ pub fn image(args: &ImageArgs) -> Result<(), Error> {
             println!("{} components", c.len());
         }
         println!("wrote {} ({})", args.out.display(), output.shape());
+        if let Some(plot) = &args.histogram {
+            println!("wrote {} (histograms before and after)", plot.display());
+        }
     }
     Ok(())
 }
