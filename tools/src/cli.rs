@@ -245,6 +245,13 @@ pub struct DmcReadArgs {
     /// Write the predicted grid and the detected modules over the image to this PNG.
     #[arg(long, value_name = "OUT.png")]
     pub debug: Option<PathBuf>,
+    /// Where the image steps (threshold, closing, labelling) run: the GPU kernels of
+    /// `imsynth image` or the CPU reference; the geometry runs on the CPU in f64 either way.
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
 }
 
 /// `imsynth image`.

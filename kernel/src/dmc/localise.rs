@@ -1,10 +1,12 @@
 //! Coarse localisation (paper §2, Fig. 2 "Data Matrix Localization", "Labeling", "Data
-//! Matrix Corners Detection"): the image is thresholded with an adaptive level, closed so the
+//! Matrix Corners Detection"): the image is smoothed a little (our addition, against sensor
+//! noise: [`smooth_op`]), thresholded with an adaptive level, closed so the
 //! separate modules become one solid shape, labelled, and the symbol's region and its four
 //! corners are taken from the labelled objects.
 //!
-//! The image operations themselves are `kernel::image`'s (CPU) or the GPU kernels' behind the
-//! [`FrontEnd`] trait; this module chooses their parameters and reads their output.
+//! The image operations themselves are `kernel::image`'s ops, run on the CPU or by the GPU
+//! kernels behind the [`FrontEnd`] trait; this module chooses their parameters and reads their
+//! output.
 //!
 //! "The maximum and the minimum coordinates gives us the four corners of each object": for a
 //! rotated symbol the extreme points along the axes are its corners, for an upright one they
@@ -14,6 +16,11 @@
 //! area is close to that quadrilateral's (a solid four-sided shape, not a ring or a stroke).
 
 use glam::DVec2;
+
+use crate::image::filter::Gaussian;
+use crate::image::morphology::{Element, MorphOp, Shape as MorphShape};
+use crate::image::segment::{AdaptiveMethod, AdaptiveThreshold};
+use crate::image::{run_chain, AnyImage, Border, Connectivity, ImageU8, Op};
 
 use super::{DmcError, GreyImage};
 
@@ -47,150 +54,171 @@ impl Mask {
     }
 }
 
-/// The image operations of the method's front end (adaptive threshold, closing, labelling),
-/// so the CPU reference and the GPU kernels can both serve.
+/// The image operations of the method's front end: one op of `kernel::image` at a time, run
+/// by the CPU reference ([`Cpu`]) or by the GPU kernels (`imsynth_vk::image::ImageGpu`), so
+/// both front ends compute the same thing by construction. The ops this module asks for are
+/// [`smooth_op`], [`threshold_op`], [`close_op`] and [`LABEL_OP`].
 pub trait FrontEnd {
-    /// Dark pixels: `pixel < mean over a block x block window - c` (OpenCV's
-    /// `ADAPTIVE_THRESH_MEAN_C` with `THRESH_BINARY_INV`), `block` odd.
+    /// Runs `op` on `image` and returns its result.
     ///
     /// # Errors
-    /// The operation failed (device error, bad size).
-    fn threshold(&self, image: &GreyImage, block: u32, c: f64) -> Result<Mask, DmcError>;
-
-    /// Morphological closing of `mask` with a `size x size` square element, `size` odd.
-    ///
-    /// # Errors
-    /// The operation failed.
-    fn close(&self, mask: &Mask, size: u32) -> Result<Mask, DmcError>;
-
-    /// 8-connected components of `mask`: one label per pixel, 0 for unset pixels, components
-    /// numbered from 1 in raster order of their first pixel.
-    ///
-    /// # Errors
-    /// The operation failed.
-    fn label(&self, mask: &Mask) -> Result<Vec<u32>, DmcError>;
+    /// The operation failed (bad parameters, a device error or limit).
+    fn run(&self, op: &Op, image: &AnyImage) -> Result<AnyImage, DmcError>;
 }
 
-/// The CPU front end.
+/// The CPU front end: `kernel::image` itself.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Cpu;
 
 impl FrontEnd for Cpu {
-    fn threshold(&self, image: &GreyImage, block: u32, c: f64) -> Result<Mask, DmcError> {
-        let (w, h) = (image.width as usize, image.height as usize);
-        if block < 3 || block % 2 == 0 || image.pixels.len() != w * h {
-            return Err(DmcError::Image(format!(
-                "adaptive threshold: block {block} (odd, >= 3) on a {w}x{h} image of {} pixels",
-                image.pixels.len()
-            )));
-        }
-        // Integral image; the window is clamped to the image (a replicated border would bias
-        // the mean at the edges towards the border pixels).
-        let mut sum = vec![0u64; (w + 1) * (h + 1)];
-        for y in 0..h {
-            let mut row = 0u64;
-            for x in 0..w {
-                row += u64::from(image.pixels[y * w + x]);
-                sum[(y + 1) * (w + 1) + x + 1] = sum[y * (w + 1) + x + 1] + row;
-            }
-        }
-        let r = (block / 2) as usize;
-        let set = (0..w * h)
-            .map(|i| {
-                let (x, y) = (i % w, i / w);
-                let (x0, x1) = (x.saturating_sub(r), (x + r + 1).min(w));
-                let (y0, y1) = (y.saturating_sub(r), (y + r + 1).min(h));
-                let s = sum[y1 * (w + 1) + x1] + sum[y0 * (w + 1) + x0]
-                    - sum[y0 * (w + 1) + x1]
-                    - sum[y1 * (w + 1) + x0];
-                let mean = s as f64 / ((x1 - x0) * (y1 - y0)) as f64;
-                f64::from(image.pixels[i]) < mean - c
-            })
-            .collect();
-        Ok(Mask {
-            width: w,
-            height: h,
-            set,
-        })
+    fn run(&self, op: &Op, image: &AnyImage) -> Result<AnyImage, DmcError> {
+        run_chain(std::slice::from_ref(op), image)
+            .map(|out| out.image)
+            .map_err(|e| DmcError::Image(e.to_string()))
+    }
+}
+
+/// Gaussian smoothing of standard deviation `sigma` pixels (OpenCV's kernel size rule and
+/// border), against sensor noise before the threshold.
+#[must_use]
+pub fn smooth_op(sigma: f64) -> Op {
+    Op::Gaussian(Gaussian {
+        sigma,
+        ksize: 0,
+        border: Border::Reflect101,
+    })
+}
+
+/// Dark pixels: `pixel <= mean over a block x block window - c`, OpenCV's
+/// `adaptiveThreshold(ADAPTIVE_THRESH_MEAN_C, THRESH_BINARY_INV)`, `block` odd (set pixels
+/// 255).
+#[must_use]
+pub fn threshold_op(block: u32, c: f64) -> Op {
+    Op::AdaptiveThreshold(AdaptiveThreshold {
+        method: AdaptiveMethod::Mean,
+        block,
+        c,
+        maxval: 255.0,
+        invert: true,
+    })
+}
+
+/// Morphological closing with a `size x size` square, `size` odd (outside the image counts
+/// as neither set nor unset, OpenCV's default border for morphology).
+///
+/// # Errors
+/// An even or zero `size`.
+pub fn close_op(size: u32) -> Result<Op, DmcError> {
+    Element::new(MorphShape::Rect, size)
+        .map(|e| Op::Morph(MorphOp::Close, e))
+        .map_err(|e| DmcError::Image(e.to_string()))
+}
+
+/// 8-connected components: one label per pixel, 0 for unset pixels, components numbered from
+/// 1 in raster order of their first pixel.
+pub const LABEL_OP: Op = Op::Label(Connectivity::Eight);
+
+impl Mask {
+    /// The mask as an 8-bit image (set pixels 255).
+    ///
+    /// # Errors
+    /// A mask whose `set` is not `width * height` long, or a side over `u32`.
+    pub fn to_image(&self) -> Result<AnyImage, DmcError> {
+        let data = self.set.iter().map(|&s| if s { 255 } else { 0 }).collect();
+        let side = |n: usize| u32::try_from(n).map_err(|e| DmcError::Image(e.to_string()));
+        ImageU8::new(side(self.width)?, side(self.height)?, 1, data)
+            .map(AnyImage::U8)
+            .map_err(|e| DmcError::Image(e.to_string()))
     }
 
-    fn close(&self, mask: &Mask, size: u32) -> Result<Mask, DmcError> {
-        if size == 0 || size % 2 == 0 {
-            return Err(DmcError::Image(format!(
-                "closing: element size {size} (odd)"
-            )));
+    /// The set (non-zero) pixels of a one-channel 8-bit image.
+    ///
+    /// # Errors
+    /// Another kind of image.
+    pub fn of_image(image: &AnyImage) -> Result<Self, DmcError> {
+        match image {
+            AnyImage::U8(i) if i.channels() == 1 => Ok(Self {
+                width: i.width() as usize,
+                height: i.height() as usize,
+                set: i.data().iter().map(|&v| v != 0).collect(),
+            }),
+            other => Err(DmcError::Image(format!(
+                "the front end returned {} where a mask was expected",
+                other.shape()
+            ))),
         }
-        let r = (size / 2) as i64;
-        // The square element is separable: a 1-D extremum along x, then along y. Outside the
-        // image counts as unset for the dilation and as set for the erosion (so the closing
-        // does not erode from the border).
-        let pass = |m: &Mask, horizontal: bool, dilate: bool| -> Mask {
-            let (w, h) = (m.width as i64, m.height as i64);
-            let set = (0..w * h)
-                .map(|i| {
-                    let (x, y) = (i % w, i / w);
-                    let mut any = !dilate;
-                    for k in -r..=r {
-                        let (xx, yy) = if horizontal { (x + k, y) } else { (x, y + k) };
-                        let inside = xx >= 0 && yy >= 0 && xx < w && yy < h;
-                        let v = if inside {
-                            m.set[(yy * w + xx) as usize]
-                        } else {
-                            !dilate
-                        };
-                        if dilate && v {
-                            any = true;
-                            break;
-                        }
-                        if !dilate && !v {
-                            any = false;
-                            break;
-                        }
-                    }
-                    any
-                })
-                .collect();
-            Mask {
-                width: m.width,
-                height: m.height,
-                set,
-            }
-        };
-        let dilated = pass(&pass(mask, true, true), false, true);
-        Ok(pass(&pass(&dilated, true, false), false, false))
     }
+}
 
-    fn label(&self, mask: &Mask) -> Result<Vec<u32>, DmcError> {
-        let (w, h) = (mask.width, mask.height);
-        let mut labels = vec![0u32; w * h];
-        let mut next = 0u32;
-        let mut stack = Vec::new();
-        for start in 0..w * h {
-            if !mask.set[start] || labels[start] != 0 {
-                continue;
-            }
-            next += 1;
-            labels[start] = next;
-            stack.push(start);
-            while let Some(i) = stack.pop() {
-                let (x, y) = ((i % w) as i64, (i / w) as i64);
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        let (xx, yy) = (x + dx, y + dy);
-                        if xx < 0 || yy < 0 || xx as usize >= w || yy as usize >= h {
-                            continue;
-                        }
-                        let j = yy as usize * w + xx as usize;
-                        if mask.set[j] && labels[j] == 0 {
-                            labels[j] = next;
-                            stack.push(j);
-                        }
-                    }
-                }
-            }
-        }
-        Ok(labels)
+/// The dark pixels of `image` through `front`: [`smooth_op`] (when `sigma > 0`), then
+/// [`threshold_op`].
+///
+/// # Errors
+/// A bad sigma or block size, an image that is not one byte per pixel, or the front end's
+/// failure.
+pub fn threshold(
+    front: &dyn FrontEnd,
+    image: &GreyImage,
+    sigma: f64,
+    block: u32,
+    c: f64,
+) -> Result<Mask, DmcError> {
+    let grey = ImageU8::new(image.width, image.height, 1, image.pixels.clone())
+        .map_err(|e| DmcError::Image(e.to_string()))?;
+    let mut grey = AnyImage::U8(grey);
+    if sigma > 0.0 {
+        grey = front.run(&smooth_op(sigma), &grey)?;
     }
+    Mask::of_image(&front.run(&threshold_op(block, c), &grey)?)
+}
+
+/// `mask` closed with a `size x size` square ([`close_op`]) through `front`.
+///
+/// # Errors
+/// An even `size`, or the front end's failure.
+pub fn close(front: &dyn FrontEnd, mask: &Mask, size: u32) -> Result<Mask, DmcError> {
+    Mask::of_image(&front.run(&close_op(size)?, &mask.to_image()?)?)
+}
+
+/// The 8-connected components of `mask` ([`LABEL_OP`]) through `front`.
+///
+/// # Errors
+/// The front end's failure, or a result that is not a label image.
+pub fn label(front: &dyn FrontEnd, mask: &Mask) -> Result<Vec<u32>, DmcError> {
+    match front.run(&LABEL_OP, &mask.to_image()?)? {
+        AnyImage::U32(labels) => Ok(labels.data().to_vec()),
+        other => Err(DmcError::Image(format!(
+            "the front end returned {} where labels were expected",
+            other.shape()
+        ))),
+    }
+}
+
+/// `mask` without its 8-connected dark structures that touch the image border.
+///
+/// # Errors
+/// The front end's failure.
+pub fn clear_border(front: &dyn FrontEnd, mask: &Mask) -> Result<Mask, DmcError> {
+    let labels = label(front, mask)?;
+    let (w, h) = (mask.width, mask.height);
+    let mut touching = std::collections::BTreeSet::new();
+    for x in 0..w {
+        touching.insert(labels[x]);
+        touching.insert(labels[(h - 1) * w + x]);
+    }
+    for y in 0..h {
+        touching.insert(labels[y * w]);
+        touching.insert(labels[y * w + w - 1]);
+    }
+    touching.remove(&0);
+    Ok(Mask {
+        width: w,
+        height: h,
+        set: labels
+            .iter()
+            .map(|l| *l != 0 && !touching.contains(l))
+            .collect(),
+    })
 }
 
 /// The located symbol region.

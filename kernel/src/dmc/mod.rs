@@ -95,6 +95,14 @@ pub struct ReadOptions {
     pub threshold_block: Option<u32>,
     /// Adaptive-threshold offset in grey levels.
     pub threshold_c: f64,
+    /// Standard deviation (pixels) of the Gaussian smoothing before the threshold of the
+    /// second attempt, made when the reading of the image as it is fails; 0 for no second
+    /// attempt. Sensor noise of sigma 8 grey levels crosses the offset `threshold_c` and the
+    /// closing joins it into one region, so no noisy case of `scripts/dmc-study.sh` was read
+    /// without smoothing; smoothing alone (every reading) read 13 of its 24 cases at 0.7,
+    /// 11 at 1.0 and 1.4, 9 at 2.0, but lost cases the unsmoothed image reads (module counts
+    /// off by one in the edge scan), hence the second attempt (docs/dmc.md).
+    pub smooth_sigma: f64,
     /// Whether relocation applies the correction between assumed and computed centres.
     pub correct: bool,
 }
@@ -109,6 +117,7 @@ impl ReadOptions {
             surface,
             threshold_block: None,
             threshold_c: 8.0,
+            smooth_sigma: 0.7,
             correct: true,
         }
     }
@@ -341,6 +350,28 @@ pub fn read_with(
             image.pixels.len()
         )));
     }
+    if !(opts.smooth_sigma >= 0.0) || !opts.smooth_sigma.is_finite() {
+        return bad("smooth_sigma", "finite and >= 0", opts.smooth_sigma);
+    }
+    // The image as it is first; a reading that fails is tried again on the smoothed image,
+    // and where both fail the first error stands.
+    match read_once(image, opts, front, 0.0) {
+        Err(first) if opts.smooth_sigma > 0.0 => {
+            read_once(image, opts, front, opts.smooth_sigma).map_err(|_| first)
+        }
+        result => result,
+    }
+}
+
+/// One reading of the image smoothed by a Gaussian of `sigma` pixels (none for 0), every step
+/// of the paper in order, the options already checked.
+fn read_once(
+    image: &GreyImage,
+    opts: &ReadOptions,
+    front: &dyn FrontEnd,
+    sigma: f64,
+) -> Result<Reading, DmcError> {
+    let (w, h) = (image.width as usize, image.height as usize);
     let mut timings = Vec::new();
     let mut clock = Instant::now();
     let mut lap = |step: &'static str, timings: &mut Vec<StepTime>| {
@@ -355,17 +386,39 @@ pub fn read_with(
     let block = opts
         .threshold_block
         .unwrap_or(((w.min(h) / 4) | 1).max(3) as u32);
-    let mask = front.threshold(image, block, opts.threshold_c)?;
+    let mask = localise::threshold(front, image, sigma, block, opts.threshold_c)?;
     lap("threshold", &mut timings);
-    let run = localise::run_pitch(&mask)
-        .ok_or_else(|| DmcError::NotFound("no dark structure after thresholding".into()))?;
-    let size = (2.0 * run.round() + 1.0).clamp(3.0, 255.0) as u32;
-    let closed = front.close(&mask, size)?;
-    lap("close", &mut timings);
-    let labels = front.label(&closed)?;
-    lap("label", &mut timings);
-    let located = localise::locate(&labels, w, h, (w * h / 400).max(100))?;
-    lap("corners", &mut timings);
+    let region = |mask: &Mask,
+                  lap: &mut dyn FnMut(&'static str, &mut Vec<StepTime>),
+                  timings: &mut Vec<StepTime>| {
+        let run = localise::run_pitch(mask)
+            .ok_or_else(|| DmcError::NotFound("no dark structure after thresholding".into()))?;
+        let size = (2.0 * run.round() + 1.0).clamp(3.0, 255.0) as u32;
+        let closed = localise::close(front, mask, size)?;
+        lap("close", timings);
+        let labels = localise::label(front, &closed)?;
+        lap("label", timings);
+        let located = localise::locate(&labels, w, h, (w * h / 400).max(100));
+        lap("corners", timings);
+        Ok::<_, DmcError>((closed, located?))
+    };
+    // Dark background that reaches the image border (past the limb of a curved part, the
+    // part's shaded side) can join the symbol in the closing, which then touches the border
+    // too. Then the dark structures that touch the border are dropped from the mask and the
+    // region is looked for again; a symbol that really is partly outside still is, and the
+    // first error stands.
+    let (mask, closed, located) = match region(&mask, &mut lap, &mut timings) {
+        Ok((closed, located)) => (mask, closed, located),
+        Err(first @ DmcError::PartlyOutside { .. }) => {
+            let inner = localise::clear_border(front, &mask)?;
+            lap("clear_border", &mut timings);
+            match region(&inner, &mut lap, &mut timings) {
+                Ok((closed, located)) => (inner, closed, located),
+                Err(_) => return Err(first),
+            }
+        }
+        Err(e) => return Err(e),
+    };
 
     // Edges, control points, classification.
     let scanned = scan::scan(&mask, &closed, &located.corners)?;

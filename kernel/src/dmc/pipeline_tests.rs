@@ -6,6 +6,8 @@ use glam::DVec2;
 
 use super::dlt::project;
 use super::*;
+use crate::image::morphology::MorphOp;
+use crate::image::{AnyImage, LabelImage, Op};
 
 /// The front end with oracles: a global threshold halfway between the image's 5th and 95th
 /// percentiles, and the true symbol region (the projected outline, quiet zone excluded) as
@@ -48,23 +50,31 @@ fn inside(poly: &[DVec2], p: DVec2) -> bool {
     odd
 }
 
-impl FrontEnd for Oracle<'_> {
-    fn threshold(&self, image: &GreyImage, _block: u32, _c: f64) -> Result<Mask, DmcError> {
-        let mut sorted = image.pixels.clone();
+impl Oracle<'_> {
+    /// A global threshold halfway between the 5th and 95th percentiles.
+    fn threshold(&self, image: &AnyImage) -> Mask {
+        let AnyImage::U8(grey) = image else {
+            panic!(
+                "the reader thresholds an 8-bit image, not {}",
+                image.shape()
+            );
+        };
+        let mut sorted = grey.data().to_vec();
         sorted.sort_unstable();
         let lo = f64::from(sorted[sorted.len() / 20]);
         let hi = f64::from(sorted[sorted.len() * 19 / 20]);
         let level = (lo + hi) / 2.0;
-        Ok(Mask {
+        Mask {
             width: self.width,
             height: self.height,
-            set: image.pixels.iter().map(|&v| f64::from(v) < level).collect(),
-        })
+            set: grey.data().iter().map(|&v| f64::from(v) < level).collect(),
+        }
     }
 
-    fn close(&self, _mask: &Mask, _size: u32) -> Result<Mask, DmcError> {
+    /// The true symbol region.
+    fn region(&self) -> Mask {
         let poly = outline(self.truth);
-        Ok(Mask {
+        Mask {
             width: self.width,
             height: self.height,
             set: (0..self.width * self.height)
@@ -74,11 +84,25 @@ impl FrontEnd for Oracle<'_> {
                     inside(&poly, p)
                 })
                 .collect(),
-        })
+        }
     }
+}
 
-    fn label(&self, mask: &Mask) -> Result<Vec<u32>, DmcError> {
-        Ok(mask.set.iter().map(|&s| u32::from(s)).collect())
+impl FrontEnd for Oracle<'_> {
+    fn run(&self, op: &Op, image: &AnyImage) -> Result<AnyImage, DmcError> {
+        match op {
+            Op::Gaussian(_) => Ok(image.clone()),
+            Op::AdaptiveThreshold(_) => self.threshold(image).to_image(),
+            Op::Morph(MorphOp::Close, _) => self.region().to_image(),
+            Op::Label(_) => {
+                let mask = Mask::of_image(image)?;
+                let labels = mask.set.iter().map(|&s| u32::from(s)).collect();
+                let image = LabelImage::new(self.width as u32, self.height as u32, 1, labels)
+                    .map_err(|e| DmcError::Image(e.to_string()))?;
+                Ok(AnyImage::U32(image))
+            }
+            other => panic!("the reader does not ask for {}", other.name()),
+        }
     }
 }
 
@@ -176,4 +200,41 @@ fn generated_symbols_read_back_exactly() {
         .flat_map(|&(k, a, s, v, seed, o)| check(k, a, s, v, seed, o))
         .collect();
     assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Sensor noise of sigma 8 grey levels: the image as it is is not read (the noise crosses the
+/// threshold's offset and the closing joins it into one region), the second attempt on the
+/// smoothed image reads every module right.
+#[test]
+fn noisy_symbols_are_read_on_the_smoothed_image() {
+    for (surface, arc, angle) in [
+        (SurfaceKind::Plane, 1.0, 25.0),
+        (SurfaceKind::Sphere, 0.4, 20.0),
+    ] {
+        let opts = GenerateOptions {
+            text: "IMSYNTH-17".into(),
+            surface,
+            arc,
+            view_angle_deg: angle,
+            degrade: Degradations {
+                noise: 8.0,
+                ..Degradations::default()
+            },
+            ..GenerateOptions::default()
+        };
+        let (img, truth) = generate(&opts).expect("generate");
+        let mut o = ReadOptions::new(truth.radius, truth.symbol_size, SurfaceChoice::Auto);
+        let r = read_with(&img, &o, &Cpu).expect("read on the second attempt");
+        assert_eq!(r.text, truth.text);
+        assert_eq!(
+            r.modules.differences(&truth.modules),
+            Some(0),
+            "{surface:?}"
+        );
+        o.smooth_sigma = 0.0;
+        assert!(
+            read_with(&img, &o, &Cpu).is_err(),
+            "{surface:?} read without smoothing"
+        );
+    }
 }

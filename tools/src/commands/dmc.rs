@@ -1,6 +1,7 @@
 //! `imsynth dmc generate` and `imsynth dmc read` (issue 17): a Data Matrix marked on a plane,
 //! cylinder or sphere rendered by the CPU z-buffer into a grey PNG with its ground truth
-//! (`IMAGE.json`), and the paper's reader (`kernel::dmc::read_with`, CPU front end) on a PNG.
+//! (`IMAGE.json`), and the paper's reader (`kernel::dmc::read_with`) on a PNG, its image steps
+//! on the GPU kernels (`imsynth_vk::image::ImageGpu`) or the CPU reference (`kernel::dmc::Cpu`).
 //! Every file is written whole or not at all.
 
 use std::fs::File;
@@ -15,9 +16,12 @@ use imsynth_kernel::dmc::{
 };
 use imsynth_scene::io::atomic_write::write_atomically;
 use imsynth_scene::io::png::decode_image;
+use imsynth_scene::render::Backend;
 use imsynth_scene::{Error, FileError, ImageIoError};
+use imsynth_vk::image::ImageGpu;
 
 use crate::cli::{DmcArgs, DmcCommand, DmcGenerateArgs, DmcReadArgs, DmcStyleArg};
+use crate::run::{check_validation, gpu_context, Progress};
 
 /// Runs `imsynth dmc ...`.
 ///
@@ -88,7 +92,24 @@ fn generate_command(a: &DmcGenerateArgs) -> Result<(), Error> {
 fn read_command(a: &DmcReadArgs) -> Result<(), Error> {
     let image = read_grey(&a.image)?;
     let opts = ReadOptions::new(a.radius, a.symbol_size, a.surface.into());
-    let reading = read_with(&image, &opts, &Cpu)?;
+    let backend = Backend::from(a.backend);
+    if a.device.is_some() && backend == Backend::Cpu {
+        return Err(Error::Request(
+            "--device only applies to --backend gpu".into(),
+        ));
+    }
+    let reading = match backend {
+        Backend::Cpu => read_with(&image, &opts, &Cpu)?,
+        Backend::Gpu => {
+            let progress = Progress::new();
+            progress.stage("starting Vulkan".into());
+            let ctx = gpu_context(a.device.as_deref())?;
+            progress.stage(format!("reading on {}", ctx.info().name));
+            let reading = read_with(&image, &opts, &ImageGpu::new(&ctx));
+            check_validation(&ctx, &progress)?;
+            reading?
+        }
+    };
     if let Some(path) = &a.debug {
         let rgb = overlay(&image, &reading);
         write_png(

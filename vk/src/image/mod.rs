@@ -21,6 +21,7 @@ pub mod transfer;
 
 use std::cell::OnceCell;
 
+use imsynth_kernel::dmc::{DmcError, FrontEnd};
 use imsynth_kernel::image::arith::{scalar_u8_operand, ArithOp, LogicOp, Operand};
 use imsynth_kernel::image::colour::ColourSpace;
 use imsynth_kernel::image::contour::{
@@ -1437,5 +1438,17 @@ fn morph_name(m: MorphOp) -> &'static str {
         MorphOp::Dilate => "dilate",
         MorphOp::Open => "open",
         MorphOp::Close => "close",
+    }
+}
+
+/// The Data Matrix reader's front end on the GPU: each image op the reader asks for
+/// (`imsynth_kernel::dmc::localise`) runs as its kernel, so a reading with this front end
+/// equals one with the CPU reference `imsynth_kernel::dmc::Cpu` (`tests/tests/dmc_gpu_cpu.rs`).
+/// A device error or limit is reported as the reader's image-step error.
+impl FrontEnd for ImageGpu<'_> {
+    fn run(&self, op: &Op, image: &AnyImage) -> std::result::Result<AnyImage, DmcError> {
+        self.run_chain(std::slice::from_ref(op), image)
+            .map(|out| out.image)
+            .map_err(|e| DmcError::Image(format!("GPU front end: {e}")))
     }
 }
