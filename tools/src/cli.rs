@@ -128,6 +128,9 @@ pub enum DmcCommand {
     Generate(DmcGenerateArgs),
     /// Read a code from a grey (or colour) PNG and print its text.
     Read(DmcReadArgs),
+    /// The accuracy study: generate and read a grid of cases, print the table and write
+    /// study.md, study.json and read_rate.png into --out.
+    Study(DmcStudyArgs),
 }
 
 /// A surface on the command line.
@@ -247,6 +250,33 @@ pub struct DmcReadArgs {
     pub debug: Option<PathBuf>,
     /// Where the image steps (threshold, closing, labelling) run: the GPU kernels of
     /// `imsynth image` or the CPU reference; the geometry runs on the CPU in f64 either way.
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    pub backend: BackendArg,
+    /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).
+    #[arg(long)]
+    pub device: Option<String>,
+}
+
+/// `imsynth dmc study`.
+#[derive(Debug, Args)]
+pub struct DmcStudyArgs {
+    /// Surfaces of the grid.
+    #[arg(long, value_enum, value_delimiter = ',', default_values_t = [DmcSurfaceArg::Plane, DmcSurfaceArg::Cylinder, DmcSurfaceArg::Sphere])]
+    pub surfaces: Vec<DmcSurfaceArg>,
+    /// Symbol width over radius (cylinders and spheres; a plane has one case per view and
+    /// noise).
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [0.2, 0.4, 0.6, 0.8, 1.0, 1.3, 1.6])]
+    pub arcs: Vec<f64>,
+    /// Camera angles from the surface normal, degrees.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [20.0, 40.0])]
+    pub views: Vec<f64>,
+    /// Gaussian noise levels, grey levels.
+    #[arg(long, value_delimiter = ',', allow_negative_numbers = true, default_values_t = [0.0, 8.0])]
+    pub noises: Vec<f64>,
+    /// Output folder (created) for study.md, study.json and read_rate.png, written as one set.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Where the reader's image steps run.
     #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
     pub backend: BackendArg,
     /// Vulkan device: index or name substring (default: IMSYNTH_DEVICE, else the best one).

@@ -123,3 +123,65 @@ fn bad_input_fails_with_one_line() {
     assert_fails(&run, 2, &["too long"]);
     assert!(!out.exists());
 }
+
+#[test]
+fn the_study_writes_its_table_json_and_plot() {
+    // Two cases the reader reads (a plane and a sphere at arc/R 0.4) and one it does not (a
+    // sphere at 1.3): the table, the JSON rows and the plot are written together, and the
+    // scores are those of the reading.
+    let dir = scratch("cli_dmc", "study");
+    let out = dir.join("study");
+    let run = imsynth(
+        &[
+            "dmc",
+            "study",
+            "--surfaces",
+            "plane,sphere",
+            "--arcs",
+            "0.4,1.3",
+            "--views",
+            "20",
+            "--noises",
+            "0",
+            "--out",
+            &s(&out),
+        ],
+        &[("IMSYNTH_VALIDATION", "1")],
+    );
+    assert_code(&run, 0);
+    assert!(
+        run.stdout.contains("decoded 2 of 3 cases"),
+        "{}",
+        run.stdout
+    );
+    let rows: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("study.json")).unwrap()).unwrap();
+    let rows = rows.as_array().unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        let decoded = r["decoded"].as_bool().unwrap();
+        let hard = r["case"]["surface"] == "Sphere" && r["case"]["arc"].as_f64().unwrap() > 1.0;
+        assert_eq!(decoded, !hard, "{r}");
+        if decoded {
+            assert_eq!(r["module_errors"], 0, "{r}");
+            assert_eq!(r["classified_right"], true, "{r}");
+            let rms = r["reprojection_rms_px"].as_f64().unwrap();
+            assert!(rms < r["pitch_px"].as_f64().unwrap() / 3.0, "{r}");
+        } else {
+            assert!(r["failure"].as_str().is_some(), "{r}");
+        }
+    }
+    let table = std::fs::read_to_string(out.join("study.md")).unwrap();
+    assert_eq!(table.lines().count(), 2 + 3);
+    let plot = image::open(out.join("read_rate.png")).unwrap();
+    assert_eq!((plot.width(), plot.height()), (800, 500));
+
+    for (arg, value) in [("--arcs", "0"), ("--views", "95"), ("--noises", "-1")] {
+        let run = imsynth(
+            &["dmc", "study", arg, value, "--out", &s(&dir.join("bad"))],
+            &[],
+        );
+        assert_fails(&run, 2, &[arg]);
+        assert!(!dir.join("bad").exists());
+    }
+}

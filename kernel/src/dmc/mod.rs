@@ -29,6 +29,7 @@ pub mod overlay;
 mod pipeline_tests;
 pub mod relocate;
 pub mod scan;
+pub mod study;
 
 use std::time::Instant;
 
@@ -98,10 +99,11 @@ pub struct ReadOptions {
     /// Standard deviation (pixels) of the Gaussian smoothing before the threshold of the
     /// second attempt, made when the reading of the image as it is fails; 0 for no second
     /// attempt. Sensor noise of sigma 8 grey levels crosses the offset `threshold_c` and the
-    /// closing joins it into one region, so no noisy case of `scripts/dmc-study.sh` was read
-    /// without smoothing; smoothing alone (every reading) read 13 of its 24 cases at 0.7,
-    /// 11 at 1.0 and 1.4, 9 at 2.0, but lost cases the unsmoothed image reads (module counts
-    /// off by one in the edge scan), hence the second attempt (docs/dmc.md).
+    /// closing joins it into one region, so no noisy case of a 24-case study (plane, cylinder
+    /// and sphere at arc/R 0.2 to 1.6, view 0 to 45 degrees, noise 0 and 8) was read without
+    /// smoothing; smoothing alone (every reading) read 13 of them at 0.7, 11 at 1.0 and 1.4, 9
+    /// at 2.0, but lost cases the unsmoothed image reads (module counts off by one in the edge
+    /// scan), hence the second attempt (docs/dmc.md, `imsynth dmc study`).
     pub smooth_sigma: f64,
     /// Whether relocation applies the correction between assumed and computed centres.
     pub correct: bool,

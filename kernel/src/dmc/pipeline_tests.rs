@@ -5,6 +5,7 @@
 use glam::DVec2;
 
 use super::dlt::project;
+use super::study::gt_rms;
 use super::*;
 use crate::image::morphology::MorphOp;
 use crate::image::{AnyImage, LabelImage, Op};
@@ -121,17 +122,6 @@ fn opts(surface: SurfaceKind, arc: f64, style: Style, angle: f64, seed: u64) -> 
         seed,
         ..GenerateOptions::default()
     }
-}
-
-fn gt_rms(r: &Reading, truth: &Truth) -> f64 {
-    let n = truth.centres.len() as f64;
-    (r.predicted
-        .iter()
-        .zip(&truth.centres)
-        .map(|(p, q)| (DVec2::from_array(*p) - *q).length_squared())
-        .sum::<f64>()
-        / n)
-        .sqrt()
 }
 
 /// The cases the reader is held to: surface, arc/R, style, view angle, seed, and whether the

@@ -2,20 +2,15 @@
 //! chain (`imsynth_kernel::image::histogram::plot_data`) drawn as a PNG a person can look at.
 //! Two panels, "before" above "after", one line per channel (blue for a single channel; red,
 //! green, blue for RGB; alpha in grey), counts on a linear axis from 0 to the panel's largest
-//! bin. Drawn by `plotters` into an RGB buffer; its labels use DejaVu Sans Mono, embedded from
-//! `scene/assets/` (licence beside it), so no system font is looked up. Same histograms, same
-//! bytes.
+//! bin. Drawn like every plot ([`crate::io::plot`]). Same histograms, same bytes.
 
 use std::path::Path;
-use std::sync::OnceLock;
 
-use image::codecs::png::PngEncoder;
-use image::{ExtendedColorType, ImageEncoder};
 use imsynth_kernel::image::histogram::Histogram;
 use plotters::prelude::*;
-use plotters::style::{register_font, FontStyle};
 
 use crate::error::ImageIoError;
+use crate::io::plot::{encode_rgb_png, font, FONT};
 
 /// Width of the plot in pixels.
 pub const PLOT_WIDTH: u32 = 800;
@@ -24,15 +19,6 @@ pub const PLOT_HEIGHT: u32 = 600;
 
 /// The line colour of a single-channel histogram.
 pub const GREY_CHANNEL_COLOUR: [u8; 3] = [31, 119, 180];
-
-const FONT_BYTES: &[u8] = include_bytes!("../../assets/DejaVuSansMono.ttf");
-const FONT: &str = "imsynth-dejavu-sans-mono";
-
-/// Registers the embedded font with `plotters` once; `false` if it could not be parsed.
-fn font_registered() -> bool {
-    static REGISTERED: OnceLock<bool> = OnceLock::new();
-    *REGISTERED.get_or_init(|| register_font(FONT, FontStyle::Normal, FONT_BYTES).is_ok())
-}
 
 /// The line colour of channel `c` of a histogram with `channels` channels.
 fn channel_colour(channels: usize, c: usize) -> RGBColor {
@@ -59,9 +45,7 @@ fn channel_name(channels: usize, c: usize) -> &'static str {
 
 /// Draws the before/after plot into an RGB8 buffer of [`PLOT_WIDTH`] x [`PLOT_HEIGHT`].
 fn draw(before: &Histogram, after: &Histogram, title: &str) -> Result<Vec<u8>, String> {
-    if !font_registered() {
-        return Err("the embedded plot font could not be read".into());
-    }
+    font()?;
     let mut rgb = vec![255_u8; (PLOT_WIDTH * PLOT_HEIGHT * 3) as usize];
     {
         let root =
@@ -136,11 +120,7 @@ pub fn encode_histogram_plot(
         reason,
     };
     let rgb = draw(before, after, title).map_err(|e| encode(format!("histogram plot: {e}")))?;
-    let mut png = Vec::new();
-    PngEncoder::new(&mut png)
-        .write_image(&rgb, PLOT_WIDTH, PLOT_HEIGHT, ExtendedColorType::Rgb8)
-        .map_err(|e| encode(e.to_string()))?;
-    Ok(png)
+    encode_rgb_png(path, PLOT_WIDTH, PLOT_HEIGHT, &rgb)
 }
 
 #[cfg(test)]

@@ -7,4 +7,5 @@ pub mod histogram_plot;
 pub mod image_file;
 pub mod obj;
 pub mod obj_deform;
+pub mod plot;
 pub mod png;
