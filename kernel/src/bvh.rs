@@ -12,6 +12,12 @@
 //! falls back to object-median splits, so the depth never exceeds [`MAX_DEPTH`] and the GPU's
 //! fixed traversal stack ([`TRAVERSAL_STACK`] entries) cannot overflow.
 //!
+//! Speed: the triangles' boxes and centroids move with the partition (contiguous passes), one
+//! pass bins all three axes, the children's bounds are gathered while partitioning, the SAH
+//! sweep skips planes next to empty bins (they never win), and the top levels' halves are
+//! built on separate threads (`std::thread::scope`). None of this changes the tree: it is the
+//! same node for node on any number of threads (`the_tree_does_not_depend_on_the_threads`).
+//!
 //! Layout: the binary tree is flattened in depth-first order into [`BvhNode`]s that hold both
 //! children's boxes (Aila and Laine 2009, "Understanding the efficiency of ray traversal on
 //! GPUs"), so one 64-byte fetch gives everything needed to test and order the two children.
@@ -291,10 +297,13 @@ enum BuildNode {
     Inner { children: [usize; 2] },
 }
 
-/// Per-triangle data of the build.
-struct Prims {
-    bounds: Vec<Aabb>,
-    centroids: Vec<Vec3>,
+/// One triangle during the build: its box, its centroid and its index, moved as the ranges
+/// are partitioned, so every pass over a range reads contiguous memory.
+#[derive(Clone, Copy)]
+struct Prim {
+    bounds: Aabb,
+    centroid: Vec3,
+    index: u32,
 }
 
 /// One SAH split candidate.
@@ -305,51 +314,82 @@ struct Split {
     bin: usize,
 }
 
-/// The best binned-SAH split of `refs` (centroids inside `cbox`), or `None` when every axis
-/// has zero centroid extent.
+/// The centroid bins of the three axes, reused from node to node.
+struct Bins {
+    counts: [Vec<u32>; 3],
+    boxes: [Vec<Aabb>; 3],
+    right_area: Vec<f64>,
+    right_count: Vec<u32>,
+}
+
+impl Bins {
+    fn new(k: usize) -> Self {
+        Self {
+            counts: std::array::from_fn(|_| vec![0; k]),
+            boxes: std::array::from_fn(|_| vec![Aabb::EMPTY; k]),
+            right_area: vec![0.0; k],
+            right_count: vec![0; k],
+        }
+    }
+}
+
+/// The best binned-SAH split of `prims` (centroids inside `cbox`), or `None` when every axis
+/// has zero centroid extent. One pass bins the range on all three axes.
 fn best_split(
-    prims: &Prims,
-    refs: &[u32],
+    prims: &[Prim],
     cbox: Aabb,
     node_area: f64,
     o: &BvhOptions,
+    bins: &mut Bins,
 ) -> Option<Split> {
     let k = o.bins as usize;
-    let mut best: Option<Split> = None;
+    // Centroids are finite (checked by `build`), so `hi <= lo` also covers zero extent.
+    let live: [bool; 3] = std::array::from_fn(|a| cbox.max[a] > cbox.min[a]);
+    let scale: [f32; 3] = std::array::from_fn(|a| k as f32 / (cbox.max[a] - cbox.min[a]));
     for axis in 0..3 {
-        let (lo, hi) = (cbox.min[axis], cbox.max[axis]);
-        // Centroids are finite (checked by `build`), so this also covers zero extent.
-        if hi <= lo {
-            continue;
+        bins.counts[axis].fill(0);
+        bins.boxes[axis].fill(Aabb::EMPTY);
+    }
+    for p in prims {
+        for axis in 0..3 {
+            if live[axis] {
+                let b = bin_of(p.centroid[axis], cbox.min[axis], scale[axis], k);
+                bins.counts[axis][b] += 1;
+                bins.boxes[axis][b] = bins.boxes[axis][b].union(p.bounds);
+            }
         }
-        let scale = k as f32 / (hi - lo);
-        let mut counts = vec![0_u32; k];
-        let mut boxes = vec![Aabb::EMPTY; k];
-        for &r in refs {
-            let b = bin_of(prims.centroids[r as usize][axis], lo, scale, k);
-            counts[b] += 1;
-            boxes[b] = boxes[b].union(prims.bounds[r as usize]);
-        }
-        // Sweep from the right: area and count of bins b.. for every split plane b.
-        let mut right_area = vec![0.0_f64; k];
-        let mut right_count = vec![0_u32; k];
-        let (mut acc, mut n) = (Aabb::EMPTY, 0);
+    }
+    let mut best: Option<Split> = None;
+    for axis in (0..3).filter(|&a| live[a]) {
+        let (counts, boxes) = (&bins.counts[axis], &bins.boxes[axis]);
+        // Sweep from the right: area and count of bins b.. for every split plane b (an
+        // empty bin changes neither, so its area is not recomputed).
+        let (mut acc, mut n, mut area) = (Aabb::EMPTY, 0, 0.0);
         for b in (1..k).rev() {
-            acc = acc.union(boxes[b]);
-            n += counts[b];
-            right_area[b] = acc.area();
-            right_count[b] = n;
+            if counts[b] > 0 {
+                acc = acc.union(boxes[b]);
+                n += counts[b];
+                area = acc.area();
+            }
+            bins.right_area[b] = area;
+            bins.right_count[b] = n;
         }
         let (mut acc, mut n) = (Aabb::EMPTY, 0);
         for b in 1..k {
+            // The plane after an empty bin splits the range as the plane before it did, at
+            // the same cost, which never wins a strict comparison: skip it.
+            if counts[b - 1] == 0 {
+                continue;
+            }
             acc = acc.union(boxes[b - 1]);
             n += counts[b - 1];
-            if n == 0 || right_count[b] == 0 {
+            let right = bins.right_count[b];
+            if right == 0 {
                 continue;
             }
             let cost = f64::from(o.traversal_cost)
                 + f64::from(o.intersection_cost)
-                    * (acc.area() * f64::from(n) + right_area[b] * f64::from(right_count[b]))
+                    * (acc.area() * f64::from(n) + bins.right_area[b] * f64::from(right))
                     / node_area.max(f64::MIN_POSITIVE);
             if best.is_none_or(|s| cost < s.cost) {
                 best = Some(Split { cost, axis, bin: b });
@@ -363,31 +403,39 @@ fn bin_of(c: f32, lo: f32, scale: f32, k: usize) -> usize {
     (((c - lo) * scale) as usize).min(k - 1)
 }
 
-/// Splits `refs` in two non-empty halves; returns the size of the first.
+/// The box and the centroid box of a range.
+type Bounds = (Aabb, Aabb);
+
+fn bounds_of(prims: &[Prim]) -> Bounds {
+    prims.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), p| {
+        (b.union(p.bounds), c.grow(p.centroid))
+    })
+}
+
+/// Splits `prims` in two non-empty halves; returns the size of the first and the bounds of
+/// both halves (gathered while partitioning, so the children need no pass of their own).
 fn partition(
-    prims: &Prims,
-    refs: &mut [u32],
+    prims: &mut [Prim],
     cbox: Aabb,
     split: Option<Split>,
     o: &BvhOptions,
-) -> usize {
+) -> (usize, [Bounds; 2]) {
     if let Some(s) = split {
         let (lo, hi) = (cbox.min[s.axis], cbox.max[s.axis]);
         let scale = o.bins as f32 / (hi - lo);
         let mut i = 0;
-        for j in 0..refs.len() {
-            if bin_of(
-                prims.centroids[refs[j] as usize][s.axis],
-                lo,
-                scale,
-                o.bins as usize,
-            ) < s.bin
-            {
-                refs.swap(i, j);
+        let mut sides = [(Aabb::EMPTY, Aabb::EMPTY); 2];
+        for j in 0..prims.len() {
+            let p = prims[j];
+            let left = bin_of(p.centroid[s.axis], lo, scale, o.bins as usize) < s.bin;
+            let side = &mut sides[usize::from(!left)];
+            *side = (side.0.union(p.bounds), side.1.grow(p.centroid));
+            if left {
+                prims.swap(i, j);
                 i += 1;
             }
         }
-        return i;
+        return (i, sides);
     }
     // Object median along the widest centroid axis (ties broken by triangle index, so the
     // result does not depend on the order of the range).
@@ -399,15 +447,127 @@ fn partition(
     } else {
         2
     };
-    let mid = refs.len() / 2;
-    refs.select_nth_unstable_by(mid, |&a, &b| {
-        let (ca, cb) = (
-            prims.centroids[a as usize][axis],
-            prims.centroids[b as usize][axis],
-        );
-        ca.total_cmp(&cb).then(a.cmp(&b))
+    let mid = prims.len() / 2;
+    prims.select_nth_unstable_by(mid, |a, b| {
+        a.centroid[axis]
+            .total_cmp(&b.centroid[axis])
+            .then(a.index.cmp(&b.index))
     });
-    mid
+    let (left, right) = prims.split_at(mid);
+    (mid, [bounds_of(left), bounds_of(right)])
+}
+
+/// A subtree before flattening: its nodes (root first, children indices into the same list)
+/// and their boxes.
+type Subtree = (Vec<BuildNode>, Vec<Aabb>);
+
+/// Ranges below this many triangles are built on one thread.
+const PARALLEL_MIN: usize = 1 << 15;
+
+/// Whether the range `prims` (at `depth`, with `bounds`) becomes a leaf (`None`) or is split:
+/// then it is partitioned and the size of its first half and both halves' bounds are returned.
+fn split_range(
+    prims: &mut [Prim],
+    depth: u32,
+    (bbox, cbox): Bounds,
+    o: &BvhOptions,
+    bins: &mut Bins,
+) -> Option<(usize, [Bounds; 2])> {
+    let n = prims.len();
+    let leaf_cost = f64::from(o.intersection_cost) * n as f64;
+    let fits = n <= o.max_leaf_size as usize;
+    // A range of one triangle is a leaf whatever the split would cost.
+    let split = if depth < SAH_DEPTH_LIMIT && n > 1 {
+        best_split(prims, cbox, bbox.area(), o, bins)
+    } else {
+        None
+    };
+    let leaf = n <= 1 || (fits && split.is_none_or(|s| leaf_cost <= s.cost));
+    (!leaf).then(|| partition(prims, cbox, split, o))
+}
+
+/// The subtree of `prims` (slots `offset..` of the order), its top `parallel_levels` levels
+/// split over two threads each. The tree does not depend on the number of threads: each
+/// range is split by the same rule wherever it is built.
+fn build_node(
+    prims: &mut [Prim],
+    offset: usize,
+    depth: u32,
+    bounds: Bounds,
+    o: &BvhOptions,
+    parallel_levels: u32,
+) -> Subtree {
+    if parallel_levels == 0 || prims.len() < PARALLEL_MIN {
+        return build_serial(prims, offset, depth, bounds, o);
+    }
+    let mut bins = Bins::new(o.bins as usize);
+    let Some((size, [lb, rb])) = split_range(prims, depth, bounds, o, &mut bins) else {
+        return build_serial(prims, offset, depth, bounds, o);
+    };
+    let (left, right) = prims.split_at_mut(size);
+    let ((lt, lbox), (rt, rbox)) = std::thread::scope(|scope| {
+        let l = scope.spawn(|| build_node(left, offset, depth + 1, lb, o, parallel_levels - 1));
+        let r = build_node(right, offset + size, depth + 1, rb, o, parallel_levels - 1);
+        (l.join().unwrap_or_else(|e| std::panic::resume_unwind(e)), r)
+    });
+    // Graft: the root, then the left subtree's nodes, then the right one's, indices shifted.
+    let shift = |nodes: Vec<BuildNode>, by: usize| {
+        nodes.into_iter().map(move |node| match node {
+            BuildNode::Inner { children } => BuildNode::Inner {
+                children: children.map(|c| c + by),
+            },
+            leaf => leaf,
+        })
+    };
+    let right_root = 1 + lt.len();
+    let mut tree = vec![BuildNode::Inner {
+        children: [1, right_root],
+    }];
+    tree.extend(shift(lt, 1));
+    tree.extend(shift(rt, right_root));
+    let mut boxes = vec![bounds.0];
+    boxes.extend(lbox);
+    boxes.extend(rbox);
+    (tree, boxes)
+}
+
+/// The subtree of `prims` (slots `offset..` of the order) on this thread, top down with an
+/// explicit work list.
+fn build_serial(
+    prims: &mut [Prim],
+    offset: usize,
+    depth: u32,
+    bounds: Bounds,
+    o: &BvhOptions,
+) -> Subtree {
+    let mut bins = Bins::new(o.bins as usize);
+    let mut tree: Vec<BuildNode> = vec![BuildNode::Leaf { first: 0, count: 0 }];
+    let mut boxes: Vec<Aabb> = vec![Aabb::EMPTY];
+    // (node slot, first, end, depth, bounds), first and end relative to `prims`.
+    let mut work = vec![(0_usize, 0_usize, prims.len(), depth, bounds)];
+    while let Some((slot, first, end, depth, bounds)) = work.pop() {
+        boxes[slot] = bounds.0;
+        let Some((size, [left, right])) =
+            split_range(&mut prims[first..end], depth, bounds, o, &mut bins)
+        else {
+            tree[slot] = BuildNode::Leaf {
+                first: (offset + first) as u32,
+                count: (end - first) as u32,
+            };
+            continue;
+        };
+        let mid = first + size;
+        let children = [tree.len(), tree.len() + 1];
+        tree.extend([
+            BuildNode::Leaf { first: 0, count: 0 },
+            BuildNode::Leaf { first: 0, count: 0 },
+        ]);
+        boxes.extend([Aabb::EMPTY, Aabb::EMPTY]);
+        tree[slot] = BuildNode::Inner { children };
+        work.push((children[1], mid, end, depth + 1, right));
+        work.push((children[0], first, mid, depth + 1, left));
+    }
+    (tree, boxes)
 }
 
 /// Builds a BVH over `triangles` (world-space vertices).
@@ -429,53 +589,30 @@ pub fn build(triangles: &[[Vec3; 3]], options: &BvhOptions) -> Result<Bvh, BvhEr
     {
         return Err(BvhError::NonFinite { triangle: t });
     }
-    let bounds: Vec<Aabb> = triangles.iter().map(Aabb::of_triangle).collect();
-    let centroids: Vec<Vec3> = bounds.iter().map(|b| (b.min + b.max) * 0.5).collect();
-    let prims = Prims { bounds, centroids };
-    let mut refs: Vec<u32> = (0..triangles.len() as u32).collect();
-
-    // Top-down build with an explicit work list: (node slot, first, end, depth).
-    let mut tree: Vec<BuildNode> = vec![BuildNode::Leaf { first: 0, count: 0 }];
-    let mut boxes: Vec<Aabb> = vec![Aabb::EMPTY];
-    let mut work = vec![(0_usize, 0_usize, refs.len(), 0_u32)];
-    while let Some((slot, first, end, depth)) = work.pop() {
-        let range = &mut refs[first..end];
-        let (bbox, cbox) = range.iter().fold((Aabb::EMPTY, Aabb::EMPTY), |(b, c), &r| {
-            (
-                b.union(prims.bounds[r as usize]),
-                c.grow(prims.centroids[r as usize]),
-            )
-        });
-        boxes[slot] = bbox;
-        let n = range.len();
-        let leaf_cost = f64::from(options.intersection_cost) * n as f64;
-        let split = if depth < SAH_DEPTH_LIMIT {
-            best_split(&prims, range, cbox, bbox.area(), options)
-        } else {
-            None
-        };
-        let fits = n <= options.max_leaf_size as usize;
-        let leaf = n <= 1 || (fits && split.is_none_or(|s| leaf_cost <= s.cost));
-        if leaf {
-            tree[slot] = BuildNode::Leaf {
-                first: first as u32,
-                count: n as u32,
-            };
-            continue;
-        }
-        let mid = first + partition(&prims, range, cbox, split, options);
-        let children = [tree.len(), tree.len() + 1];
-        tree.extend([
-            BuildNode::Leaf { first: 0, count: 0 },
-            BuildNode::Leaf { first: 0, count: 0 },
-        ]);
-        boxes.extend([Aabb::EMPTY, Aabb::EMPTY]);
-        tree[slot] = BuildNode::Inner { children };
-        work.push((children[1], mid, end, depth + 1));
-        work.push((children[0], first, mid, depth + 1));
-    }
+    let mut prims: Vec<Prim> = triangles
+        .iter()
+        .zip(0_u32..)
+        .map(|(t, index)| {
+            let bounds = Aabb::of_triangle(t);
+            Prim {
+                bounds,
+                centroid: (bounds.min + bounds.max) * 0.5,
+                index,
+            }
+        })
+        .collect();
+    let threads = std::thread::available_parallelism().map_or(1, usize::from);
+    let bounds = bounds_of(&prims);
+    let (tree, boxes) = build_node(
+        &mut prims,
+        0,
+        0,
+        bounds,
+        options,
+        threads.next_power_of_two().trailing_zeros(),
+    );
     let mut bvh = flatten(&tree, &boxes, options);
-    bvh.order = refs;
+    bvh.order = prims.iter().map(|p| p.index).collect();
     bvh.stats.triangles = triangles.len() as u32;
     bvh.stats.build_seconds = start.elapsed().as_secs_f64();
     Ok(bvh)
@@ -623,6 +760,42 @@ mod tests {
             prop_assert!(bvh.stats.max_leaf_triangles <= leaf);
             prop_assert!(bvh.stats.depth <= MAX_DEPTH);
         }
+    }
+
+    #[test]
+    fn the_tree_does_not_depend_on_the_threads() {
+        // Ranges of at least PARALLEL_MIN triangles are split over threads: two and four
+        // threads' worth of levels give the tree and order of one thread, node for node.
+        let tris = soup(3 * PARALLEL_MIN, 11, 1.0, Vec3::ZERO);
+        let o = BvhOptions::default();
+        let flat = |levels: u32| {
+            let mut prims: Vec<Prim> = tris
+                .iter()
+                .zip(0_u32..)
+                .map(|(t, index)| {
+                    let bounds = Aabb::of_triangle(t);
+                    Prim {
+                        bounds,
+                        centroid: (bounds.min + bounds.max) * 0.5,
+                        index,
+                    }
+                })
+                .collect();
+            let bounds = bounds_of(&prims);
+            let (tree, boxes) = build_node(&mut prims, 0, 0, bounds, &o, levels);
+            let mut bvh = flatten(&tree, &boxes, &o);
+            bvh.order = prims.iter().map(|p| p.index).collect();
+            bvh
+        };
+        let one = flat(0);
+        assert!(one.nodes.len() > 1000);
+        for levels in [1, 2] {
+            let many = flat(levels);
+            assert_eq!(many.order, one.order, "{levels} levels");
+            assert_eq!(many.nodes, one.nodes, "{levels} levels");
+            assert_eq!(many.stats, one.stats, "{levels} levels");
+        }
+        assert_eq!(check_tree(&one, &tris).len(), tris.len());
     }
 
     #[test]
