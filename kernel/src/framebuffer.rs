@@ -49,3 +49,62 @@ impl Framebuffer {
         self.color.is_empty()
     }
 }
+
+/// Which framebuffer channel the viewer shows (`imsynth view`); its 8-bit colours are defined
+/// by `imsynth_scene::view::channel::channel_rgba8` and its GPU twin
+/// `shaders/present/channel.comp`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Channel {
+    /// Linear colour, sRGB-encoded.
+    #[default]
+    Colour,
+    /// View depth as grey: the nearest visible point white, the farthest dark grey, nothing
+    /// black.
+    Depth,
+    /// World normal `n * 0.5 + 0.5` as RGB; black where nothing is hit.
+    Normal,
+    /// Object id as false colour (`id * ID_SPREAD mod 2^24` as 24-bit RGB).
+    Id,
+    /// Primitive (triangle) id as false colour.
+    Prim,
+}
+
+impl Channel {
+    /// Every channel, in the order the viewer's key cycles them.
+    pub const ALL: [Self; 5] = [
+        Self::Colour,
+        Self::Depth,
+        Self::Normal,
+        Self::Id,
+        Self::Prim,
+    ];
+
+    /// The name in scripts and in the title bar.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Colour => "colour",
+            Self::Depth => "depth",
+            Self::Normal => "normal",
+            Self::Id => "id",
+            Self::Prim => "prim",
+        }
+    }
+
+    /// The channel called `name`.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|c| c.name() == name)
+    }
+
+    /// The next channel in [`Channel::ALL`], wrapping.
+    #[must_use]
+    pub fn next(self) -> Self {
+        let i = Self::ALL.iter().position(|&c| c == self).unwrap_or(0);
+        Self::ALL[(i + 1) % Self::ALL.len()]
+    }
+}
+
+/// The odd multiplier that spreads ids over the 24-bit colours (the golden ratio's fraction in
+/// 24 bits, made odd).
+pub const ID_SPREAD: u32 = 0x9E_3779;

@@ -17,6 +17,7 @@ use imsynth_kernel::raytrace::TraceOptions;
 use imsynth_kernel::scene::Scene;
 use imsynth_kernel::zbuffer::{cpu_before, Stage};
 use imsynth_vk::deform::{DeformInputs, DeformStage};
+use imsynth_vk::output::DeviceImage;
 use imsynth_vk::place::{DeformedObjects, PlaceStage};
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
@@ -213,27 +214,34 @@ impl<'c> Renderers<'c> {
             };
             return Ok((framebuffer, Vec::new()));
         }
+        let image = self.render_to_device(scene, renderer, options)?;
+        Ok((image.read()?, image.timings))
+    }
+
+    /// As [`Renderers::render_timed`] on the GPU, leaving the image in the renderer's output
+    /// buffers (no read-back: `imsynth view` presents it from there).
+    ///
+    /// # Errors
+    /// As [`Renderers::render_timed`].
+    pub fn render_to_device(
+        &self,
+        scene: &Scene,
+        renderer: Renderer,
+        options: &TraceOptions,
+    ) -> Result<DeviceImage<'c>, Error> {
         let ctx = self
             .ctx
             .ok_or_else(|| Error::Internal("the GPU backend needs a Vulkan context".into()))?;
         Ok(match renderer {
             Renderer::Zbuffer => {
                 let zbuffer = get_or_build(&self.zbuffer, || ZBuffer::new(ctx))?;
-                let rendered = if self.gpu_from == Stage::Vertex {
-                    zbuffer.render(scene)?
-                } else {
-                    let prepared = prepare(scene)?;
-                    let handoff = cpu_before(&prepared, self.gpu_from);
-                    let mut buffers = SceneBuffers::upload(ctx, &prepared)?;
-                    zbuffer.render_from(&mut buffers, self.gpu_from, &handoff)?
-                };
-                (rendered.framebuffer, rendered.timings)
+                let prepared = prepare(scene)?;
+                let handoff = cpu_before(&prepared, self.gpu_from);
+                let mut buffers = SceneBuffers::upload(ctx, &prepared)?;
+                zbuffer.render_to_device(&mut buffers, self.gpu_from, &handoff)?
             }
-            Renderer::Raytrace => {
-                let traced = get_or_build(&self.raytracer, || RayTracer::new(ctx))?
-                    .render(scene, options)?;
-                (traced.framebuffer, traced.timings)
-            }
+            Renderer::Raytrace => get_or_build(&self.raytracer, || RayTracer::new(ctx))?
+                .render_to_device(scene, options)?,
         })
     }
 }

@@ -112,6 +112,23 @@ mod tests {
     use super::*;
 
     #[test]
+    fn a_device_that_cannot_present_is_one_line_and_69() {
+        use imsynth_vk::present::{present_queue_family, PresentSupport};
+        // No VK_KHR_swapchain; a compute queue family that cannot present.
+        for (swapchain, presenting) in [(false, &[true][..]), (true, &[false, true][..])] {
+            let support = PresentSupport {
+                device: "d",
+                swapchain,
+                queue_family: 0,
+                presenting,
+            };
+            let error = Error::Vk(present_queue_family(&support).unwrap_err());
+            assert_eq!(exit_status(&error).code(), 69, "{error}");
+            assert_eq!(error.to_string().lines().count(), 1, "{error}");
+        }
+    }
+
+    #[test]
     fn vk_errors_map_to_design_exit_codes() {
         let code = |e: VkError| exit_status(&Error::Vk(e)).code();
         assert_eq!(code(VkError::Loader("x".into())), 69);

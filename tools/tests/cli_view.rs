@@ -10,70 +10,14 @@
 mod common;
 
 use std::io::{BufRead, BufReader, Write};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Stdio};
+use std::path::Path;
+use std::process::{Command, Stdio};
 
+use common::xvfb::{Shot, Xvfb};
 use common::{assert_code, assert_fails, imsynth, s, scratch, write, Run, TINY};
 use imsynth_scene::io::exr::read_exr;
 use imsynth_scene::io::png::preview_rgba8;
 use imsynth_scene::view::channel::id_from_false_colour;
-
-/// A private Xvfb server on a display number it picks itself (`-displayfd`), its screen
-/// memory-mapped to an XWD file in `fbdir` (`-fbdir`), killed on drop.
-struct Xvfb {
-    child: Child,
-    display: String,
-    fbdir: PathBuf,
-}
-
-impl Xvfb {
-    fn start(fbdir: PathBuf) -> Self {
-        let mut child = Command::new("Xvfb")
-            .args([
-                "-displayfd",
-                "1",
-                "-screen",
-                "0",
-                "320x240x24",
-                "-nolisten",
-                "tcp",
-            ])
-            .arg("-fbdir")
-            .arg(&fbdir)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap_or_else(|e| {
-                panic!("Xvfb is needed for the viewer tests (tools/setup.sh): {e}")
-            });
-        let mut line = String::new();
-        BufReader::new(child.stdout.take().unwrap())
-            .read_line(&mut line)
-            .unwrap();
-        let number: u32 = line
-            .trim()
-            .parse()
-            .unwrap_or_else(|_| panic!("Xvfb did not report a display number: '{line}'"));
-        Self {
-            child,
-            display: format!(":{number}"),
-            fbdir,
-        }
-    }
-
-    /// The screen as it is now.
-    fn screen(&self) -> Shot {
-        let dump = self.fbdir.join("Xvfb_screen0");
-        decode_xwd(&std::fs::read(&dump).unwrap_or_else(|e| panic!("{}: {e}", dump.display())))
-    }
-}
-
-impl Drop for Xvfb {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 /// The environment of a viewer run on `x`: validation on, the test's own display.
 fn viewer_env(x: &Xvfb) -> [(&str, &str); 2] {
@@ -88,39 +32,6 @@ fn assert_clean(run: &Run) {
         "validation messages:\n{}",
         run.stderr
     );
-}
-
-/// A screenshot of the X screen: width, height and RGB bytes, row 0 at the top.
-struct Shot {
-    width: usize,
-    height: usize,
-    rgb: Vec<[u8; 3]>,
-}
-
-/// An XWD image decoded (a big-endian header of 25 words, the window name, the colour map,
-/// then ZPixmap rows of `bytes_per_line`; 32-bit TrueColor pixels with channel masks).
-fn decode_xwd(b: &[u8]) -> Shot {
-    let word = |i: usize| u32::from_be_bytes(b[4 * i..4 * i + 4].try_into().unwrap()) as usize;
-    let (header, format, width, height) = (word(0), word(2), word(4), word(5));
-    let (byte_order, bits, line) = (word(7), word(11), word(12));
-    let (red, green, blue, colours) = (word(14) as u32, word(15) as u32, word(16) as u32, word(19));
-    assert_eq!((format, bits), (2, 32), "a 32-bit ZPixmap");
-    let pixels = header + 12 * colours;
-    let channel = |p: u32, mask: u32| ((p & mask) >> mask.trailing_zeros()) as u8;
-    let mut rgb = Vec::with_capacity(width * height);
-    for y in 0..height {
-        for x in 0..width {
-            let at = pixels + y * line + 4 * x;
-            let q: [u8; 4] = b[at..at + 4].try_into().unwrap();
-            let p = if byte_order == 0 {
-                u32::from_le_bytes(q)
-            } else {
-                u32::from_be_bytes(q)
-            };
-            rgb.push([channel(p, red), channel(p, green), channel(p, blue)]);
-        }
-    }
-    Shot { width, height, rgb }
 }
 
 /// The `w x h` picture centred in the `window_w x window_h` window at `at` on the screen `shot`
@@ -225,8 +136,22 @@ fn a_scripted_run_resizes_shades_steps_and_exits_clean() {
     for i in 0..12 {
         let stages = field(i, "stages");
         let stages = stages.as_array().unwrap();
-        assert!(!stages.is_empty(), "frame {i} has GPU stage times");
         assert!(stages.iter().all(|s| s["gpu_ms"].as_f64().unwrap() >= 0.0));
+        let labels: Vec<&str> = stages
+            .iter()
+            .map(|s| s["label"].as_str().unwrap())
+            .collect();
+        // The render's dispatches, then the frame's way to the window on the GPU: the channel
+        // conversion (after the depth range for the depth channel) and the copy.
+        let present: &[&str] = if i == 8 {
+            &["present.depth_range", "present.channel", "present.copy"]
+        } else {
+            &["present.channel", "present.copy"]
+        };
+        assert!(
+            labels.len() > present.len() && labels.ends_with(present),
+            "frame {i}: {labels:?}"
+        );
     }
     let image = read_exr(&shot).unwrap();
     assert_eq!(

@@ -1,5 +1,7 @@
-//! A batch of GPU commands: dispatches (each with a debug label and a pair of timestamps),
-//! fills and barriers, submitted once and waited for with a finite timeout (DESIGN §6).
+//! A batch of GPU commands: dispatches and copies into images (each with a debug label and a
+//! pair of timestamps), fills and barriers, submitted once and waited for with a finite
+//! timeout (DESIGN §6); [`Batch::submit_with`] also waits for and signals semaphores (the
+//! viewer's frames, `crate::present`) and leaves the wait to the caller ([`Pending`]).
 
 use crate::buffer::Buffer;
 use crate::context::Context;
@@ -373,36 +375,54 @@ impl<'c> Batch<'c> {
                     .buffer_info(info)
             })
             .collect();
-        let query = 2 * self.labels.len() as u32;
-        ctx.begin_label(self.cmd, label);
-        // SAFETY: cmd is recording; every handle belongs to this device and outlives the batch.
-        unsafe {
-            device.update_descriptor_sets(&writes, &[]);
-            device.cmd_bind_pipeline(self.cmd, vk::PipelineBindPoint::COMPUTE, handle);
-            device.cmd_bind_descriptor_sets(
-                self.cmd,
-                vk::PipelineBindPoint::COMPUTE,
-                layout,
-                0,
-                &[set],
-                &[],
-            );
-            if !push.is_empty() {
-                device.cmd_push_constants(self.cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+        // SAFETY: every handle belongs to this device and outlives the batch.
+        unsafe { device.update_descriptor_sets(&writes, &[]) };
+        self.timed(label, |device, cmd| {
+            // SAFETY: cmd is recording; the set was written above.
+            unsafe {
+                device.cmd_bind_pipeline(cmd, vk::PipelineBindPoint::COMPUTE, handle);
+                device.cmd_bind_descriptor_sets(
+                    cmd,
+                    vk::PipelineBindPoint::COMPUTE,
+                    layout,
+                    0,
+                    &[set],
+                    &[],
+                );
+                if !push.is_empty() {
+                    device.cmd_push_constants(cmd, layout, vk::ShaderStageFlags::COMPUTE, 0, push);
+                }
+                match groups {
+                    Groups::Direct(g) if g.iter().all(|&n| n > 0) => {
+                        device.cmd_dispatch(cmd, g[0], g[1], g[2]);
+                    }
+                    Groups::Direct(_) => {}
+                    Groups::Indirect(args, _) => device.cmd_dispatch_indirect(cmd, args, 0),
+                }
             }
+        });
+        barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW_INDIRECT);
+        Ok(())
+    }
+
+    /// Records `commands` between a pair of timestamps under the debug label `label` (checked
+    /// against [`MAX_DISPATCHES`] by the caller).
+    fn timed(&mut self, label: &str, commands: impl FnOnce(&ash::Device, vk::CommandBuffer)) {
+        let query = 2 * self.labels.len() as u32;
+        let device = self.ctx.device();
+        self.ctx.begin_label(self.cmd, label);
+        // SAFETY: cmd is recording; the query pool has 2 * MAX_DISPATCHES queries.
+        unsafe {
             device.cmd_write_timestamp(
                 self.cmd,
                 vk::PipelineStageFlags::TOP_OF_PIPE,
                 self.query_pool,
                 query,
             );
-            match groups {
-                Groups::Direct(g) if g.iter().all(|&n| n > 0) => {
-                    device.cmd_dispatch(self.cmd, g[0], g[1], g[2]);
-                }
-                Groups::Direct(_) => {}
-                Groups::Indirect(args, _) => device.cmd_dispatch_indirect(self.cmd, args, 0),
-            }
+        }
+        commands(device, self.cmd);
+        // SAFETY: as above.
+        unsafe {
             device.cmd_write_timestamp(
                 self.cmd,
                 vk::PipelineStageFlags::BOTTOM_OF_PIPE,
@@ -410,9 +430,132 @@ impl<'c> Batch<'c> {
                 query + 1,
             );
         }
-        ctx.end_label(self.cmd);
-        barrier(ctx, self.cmd, COMPUTE_RW, COMPUTE_RW_INDIRECT);
+        self.ctx.end_label(self.cmd);
         self.labels.push(label.into());
+    }
+
+    /// Copies 4-byte texels of `src` into the colour image `image` as `region` says, after
+    /// every earlier dispatch of the batch has written them, labelled and timed: the image goes
+    /// from `UNDEFINED` (its contents discarded) to `TRANSFER_DST_OPTIMAL`, is cleared to
+    /// `clear` first when given (the parts the region leaves out), and ends in `final_layout`
+    /// (`PRESENT_SRC_KHR` for a swapchain image; later use is ordered by the caller's
+    /// semaphores). The image must have `TRANSFER_DST` usage and contain the region.
+    ///
+    /// # Errors
+    /// A region reading past the end of `src`, or too many timed commands in the batch.
+    pub fn copy_to_image(
+        &mut self,
+        src: &Buffer<'_>,
+        image: vk::Image,
+        region: &vk::BufferImageCopy,
+        clear: Option<[f32; 4]>,
+        final_layout: vk::ImageLayout,
+        label: &str,
+    ) -> Result<()> {
+        let e = region.image_extent;
+        let row = u64::from(region.buffer_row_length.max(e.width));
+        let rows = u64::from(region.buffer_image_height.max(e.height));
+        let end = (e.width > 0 && e.height > 0 && e.depth > 0).then(|| {
+            region.buffer_offset
+                + 4 * ((u64::from(e.depth) - 1) * rows * row
+                    + (u64::from(e.height) - 1) * row
+                    + u64::from(e.width))
+        });
+        if end.is_some_and(|end| end > src.size()) {
+            return Err(VkError::BufferUse {
+                name: src.name().into(),
+                reason: format!(
+                    "a {}x{} copy into an image reads past its {} bytes",
+                    e.width,
+                    e.height,
+                    src.size()
+                ),
+            });
+        }
+        if self.labels.len() as u32 >= MAX_DISPATCHES {
+            return Err(VkError::BufferUse {
+                name: label.into(),
+                reason: format!(
+                    "more than {MAX_DISPATCHES} timed commands in batch '{}'",
+                    self.name
+                ),
+            });
+        }
+        let range = vk::ImageSubresourceRange::default()
+            .aspect_mask(vk::ImageAspectFlags::COLOR)
+            .level_count(1)
+            .layer_count(1);
+        let layout = |old, new, src_access, dst_access| {
+            [vk::ImageMemoryBarrier::default()
+                .old_layout(old)
+                .new_layout(new)
+                .src_access_mask(src_access)
+                .dst_access_mask(dst_access)
+                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
+                .image(image)
+                .subresource_range(range)]
+        };
+        let transfer = vk::PipelineStageFlags::TRANSFER;
+        let dst = vk::ImageLayout::TRANSFER_DST_OPTIMAL;
+        let src_texels = [vk::MemoryBarrier::default()
+            .src_access_mask(vk::AccessFlags::SHADER_WRITE)
+            .dst_access_mask(vk::AccessFlags::TRANSFER_READ)];
+        let region = *region;
+        let src = src.handle();
+        self.timed(label, |device, cmd| {
+            // SAFETY: cmd is recording; the image and buffer belong to this device, the
+            // region lies in the buffer (checked above) and, as the caller promises, the image.
+            unsafe {
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    vk::PipelineStageFlags::COMPUTE_SHADER | transfer,
+                    transfer,
+                    vk::DependencyFlags::empty(),
+                    &src_texels,
+                    &[],
+                    &layout(
+                        vk::ImageLayout::UNDEFINED,
+                        dst,
+                        vk::AccessFlags::empty(),
+                        vk::AccessFlags::TRANSFER_WRITE,
+                    ),
+                );
+                if let Some(float32) = clear {
+                    let colour = vk::ClearColorValue { float32 };
+                    device.cmd_clear_color_image(cmd, image, dst, &colour, &[range]);
+                    device.cmd_pipeline_barrier(
+                        cmd,
+                        transfer,
+                        transfer,
+                        vk::DependencyFlags::empty(),
+                        &[],
+                        &[],
+                        &layout(
+                            dst,
+                            dst,
+                            vk::AccessFlags::TRANSFER_WRITE,
+                            vk::AccessFlags::TRANSFER_WRITE,
+                        ),
+                    );
+                }
+                device.cmd_copy_buffer_to_image(cmd, src, image, dst, &[region]);
+                device.cmd_pipeline_barrier(
+                    cmd,
+                    transfer,
+                    vk::PipelineStageFlags::BOTTOM_OF_PIPE,
+                    vk::DependencyFlags::empty(),
+                    &[],
+                    &[],
+                    &layout(
+                        dst,
+                        final_layout,
+                        vk::AccessFlags::TRANSFER_WRITE,
+                        vk::AccessFlags::empty(),
+                    ),
+                );
+            }
+        });
         Ok(())
     }
 
@@ -421,7 +564,20 @@ impl<'c> Batch<'c> {
     ///
     /// # Errors
     /// [`VkError::Timeout`] past the limit, [`VkError::DeviceLost`], or a failed call.
-    pub fn submit(mut self) -> Result<Vec<DispatchTime>> {
+    pub fn submit(self) -> Result<Vec<DispatchTime>> {
+        self.submit_with(&[], &[])?.wait()
+    }
+
+    /// Ends recording and submits, the commands waiting for each of `waits` at its stage and
+    /// signalling `signals` when done; [`Pending::wait`] waits for the batch.
+    ///
+    /// # Errors
+    /// A failed call.
+    pub fn submit_with(
+        mut self,
+        waits: &[(vk::Semaphore, vk::PipelineStageFlags)],
+        signals: &[vk::Semaphore],
+    ) -> Result<Pending<'c>> {
         let ctx = self.ctx;
         let device = ctx.device();
         barrier(
@@ -433,40 +589,62 @@ impl<'c> Batch<'c> {
         ctx.end_label(self.cmd);
         let (queue, _) = ctx.queue();
         let cmds = [self.cmd];
+        let (semaphores, stages): (Vec<_>, Vec<_>) = waits.iter().copied().unzip();
+        let submit = vk::SubmitInfo::default()
+            .wait_semaphores(&semaphores)
+            .wait_dst_stage_mask(&stages)
+            .command_buffers(&cmds)
+            .signal_semaphores(signals);
         // SAFETY: cmd is fully recorded; the fence is unsignalled.
         unsafe {
             device
                 .end_command_buffer(self.cmd)
                 .vk("vkEndCommandBuffer")?;
             device
-                .queue_submit(
-                    queue,
-                    &[vk::SubmitInfo::default().command_buffers(&cmds)],
-                    self.fence,
-                )
+                .queue_submit(queue, &[submit], self.fence)
                 .vk("vkQueueSubmit")?;
         }
         self.submitted = true;
+        Ok(Pending { batch: self })
+    }
+}
+
+/// A submitted batch ([`Batch::submit_with`]); dropping it without [`Pending::wait`] waits for
+/// it as a dropped batch does.
+pub struct Pending<'c> {
+    batch: Batch<'c>,
+}
+
+impl Pending<'_> {
+    /// Waits for the batch (at most the context's timeout) and returns the GPU time of every
+    /// timed command in order.
+    ///
+    /// # Errors
+    /// [`VkError::Timeout`] past the limit, [`VkError::DeviceLost`], or a failed call.
+    pub fn wait(self) -> Result<Vec<DispatchTime>> {
+        let batch = &self.batch;
+        let ctx = batch.ctx;
+        let device = ctx.device();
         let timeout = ctx.timeout();
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
-        // SAFETY: the fence was submitted above.
-        match unsafe { device.wait_for_fences(&[self.fence], true, nanos) } {
+        // SAFETY: the fence was submitted with the batch.
+        match unsafe { device.wait_for_fences(&[batch.fence], true, nanos) } {
             Ok(()) => {}
             Err(vk::Result::TIMEOUT) => {
                 return Err(VkError::Timeout {
-                    what: self.name.clone(),
+                    what: batch.name.clone(),
                     seconds: timeout.as_secs_f64(),
                 });
             }
             Err(r) => return Err(VkError::call("vkWaitForFences", r)),
         }
-        let count = 2 * self.labels.len();
+        let count = 2 * batch.labels.len();
         let mut ticks = vec![0_u64; count];
         if count > 0 {
             // SAFETY: every query in 0..count was written by the finished command buffer.
             unsafe {
                 device.get_query_pool_results(
-                    self.query_pool,
+                    batch.query_pool,
                     0,
                     &mut ticks,
                     vk::QueryResultFlags::TYPE_64 | vk::QueryResultFlags::WAIT,
@@ -476,7 +654,7 @@ impl<'c> Batch<'c> {
         }
         let period = f64::from(ctx.info().timestamp_period_ns);
         let origin = ticks.first().copied().unwrap_or(0);
-        Ok(self
+        Ok(batch
             .labels
             .iter()
             .enumerate()

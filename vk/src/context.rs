@@ -53,7 +53,8 @@ pub struct ContextOptions {
     pub timeout: Duration,
     /// Instance extensions a window surface needs (`crate::present::surface_extensions`);
     /// empty, the default, for headless work. When not empty the device is created with
-    /// `VK_KHR_swapchain` as well, so a [`crate::present::Presenter`] can be made on it.
+    /// `VK_KHR_swapchain` as well where it offers it ([`Context::swapchain`]), so a
+    /// [`crate::present::Presenter`] can be made on it.
     pub surface_extensions: Vec<&'static CStr>,
 }
 
@@ -187,6 +188,7 @@ pub struct Context {
     timeout: Duration,
     abandoned: AtomicBool,
     presentation: bool,
+    swapchain: bool,
 }
 
 fn version_string(v: u32) -> String {
@@ -502,21 +504,20 @@ impl Context {
         let mut f2 = vk::PhysicalDeviceFeatures2::default()
             .features(base)
             .push_next(&mut f12);
+        // With the surface extensions, VK_KHR_swapchain where the device offers it; a device
+        // without it fails when a presenter is made (crate::present::present_queue_family).
         let presentation = !options.surface_extensions.is_empty();
-        let device_extensions = if presentation {
+        let swapchain = presentation && {
             // SAFETY: valid physical device.
             let available =
                 unsafe { instance.enumerate_device_extension_properties(physical_device) }
                     .vk("vkEnumerateDeviceExtensionProperties")?;
-            if !available.iter().any(|e| {
+            available.iter().any(|e| {
                 e.extension_name_as_c_str()
                     .is_ok_and(|n| n == ash::khr::swapchain::NAME)
-            }) {
-                return Err(VkError::MissingFeature {
-                    device: info.name,
-                    feature: "VK_KHR_swapchain (presentation to a window)",
-                });
-            }
+            })
+        };
+        let device_extensions = if swapchain {
             vec![ash::khr::swapchain::NAME.as_ptr()]
         } else {
             Vec::new()
@@ -571,6 +572,7 @@ impl Context {
             timeout: options.timeout,
             abandoned: AtomicBool::new(false),
             presentation,
+            swapchain,
         })
     }
 
@@ -622,11 +624,18 @@ impl Context {
         &self.allocator
     }
 
-    /// Whether the device was created with `VK_KHR_swapchain` (and the instance with the
-    /// surface extensions of [`ContextOptions::surface_extensions`]).
+    /// Whether the instance was created with the surface extensions of
+    /// [`ContextOptions::surface_extensions`].
     #[must_use]
     pub fn presentation(&self) -> bool {
         self.presentation
+    }
+
+    /// Whether the device was created with `VK_KHR_swapchain` (with the surface extensions,
+    /// where the device offers it).
+    #[must_use]
+    pub fn swapchain(&self) -> bool {
+        self.swapchain
     }
 
     /// The limit for every fence wait.

@@ -1,8 +1,9 @@
 //! The output buffers both renderers' last stage writes (colour, normal + view depth, object
-//! and primitive ids; `shaders/zbuffer/resolve.comp`, `shaders/raytrace/render.comp`) and
-//! their read-back into a [`Framebuffer`].
+//! and primitive ids; `shaders/zbuffer/resolve.comp`, `shaders/raytrace/render.comp`), their
+//! read-back into a [`Framebuffer`], and a finished image left on the device
+//! ([`DeviceImage`], what the viewer presents without a read-back).
 
-use crate::{Buffer, Context, MemoryLocation, Result};
+use crate::{Buffer, Context, DispatchTime, MemoryLocation, Result};
 use imsynth_kernel::framebuffer::Framebuffer;
 
 /// `out_color` (vec4), `out_normal_depth` (vec4: normal xyz, depth w), `out_ids` (uvec2: id,
@@ -55,5 +56,31 @@ impl<'c> Outputs<'c> {
             id: ids.iter().map(|v| v[0]).collect(),
             prim: ids.iter().map(|v| v[1]).collect(),
         })
+    }
+}
+
+/// A finished render left in its output buffers, with the GPU time of each of its dispatches
+/// ([`crate::zbuffer::ZBuffer::render_to_device`],
+/// [`crate::raytrace::RayTracer::render_to_device`]). The
+/// render's batch was waited for and ends with a barrier to host reads, so [`Self::read`] and
+/// later GPU commands both see the whole image.
+pub struct DeviceImage<'c> {
+    /// The output buffers.
+    pub outputs: Outputs<'c>,
+    /// Width in pixels.
+    pub width: u32,
+    /// Height in pixels.
+    pub height: u32,
+    /// Per-dispatch GPU times of the render, in submission order.
+    pub timings: Vec<DispatchTime>,
+}
+
+impl DeviceImage<'_> {
+    /// Reads the image back.
+    ///
+    /// # Errors
+    /// As [`Outputs::read`].
+    pub fn read(&self) -> Result<Framebuffer> {
+        self.outputs.read(self.width, self.height)
     }
 }

@@ -1,26 +1,30 @@
 //! Presentation to a window (`imsynth view`, docs/viewer.md): the window's surface, a swapchain
 //! built from the surface's queried capabilities, formats and present modes, and the frames in
-//! flight (a fence, an acquire semaphore, a command buffer and a staging buffer each, and one
-//! "copied" semaphore per swapchain image).
+//! flight (an acquire semaphore, a texel buffer and the submitted batch each, and one "copied"
+//! semaphore per swapchain image).
 //!
-//! There is no graphics pipeline. A frame's pixels ([`Picture`]: 8-bit RGBA, sRGB-encoded on
-//! the host) are written into a host-visible staging buffer and copied into the acquired
-//! swapchain image with `vkCmdCopyBufferToImage` on the compute queue. This first version goes
-//! through the host because the renderers read their output back into a `Framebuffer`; a copy
-//! straight from the renderers' output buffers would save the round trip.
+//! There is no graphics pipeline and no read-back. A frame is a render left in the renderer's
+//! output buffers ([`DeviceImage`]); one batch on the compute queue converts the channel shown
+//! to 8-bit texels in the swapchain's byte order ([`ChannelPass`], `shaders/present/`) and copies
+//! them into the acquired swapchain image with `vkCmdCopyBufferToImage`, waiting for the
+//! acquire semaphore and signalling the image's "copied" semaphore, which its present waits on.
 //!
 //! sRGB: a buffer-to-image copy converts nothing, so the encoded bytes land as they are. In an
 //! `*_SRGB` image the stored values are sRGB-encoded by definition, and a `*_UNORM` image in the
 //! `SRGB_NONLINEAR` colour space is shown as sRGB-encoded by the presentation engine: the same
-//! bytes are right for both. Only the channel order (RGBA or BGRA) is adapted to the format.
+//! bytes are right for both. Only the byte order (RGBA or BGRA) is adapted to the format.
 
 use std::ffi::{c_char, CStr};
+use std::rc::Rc;
 
 use ash::vk;
+use imsynth_kernel::framebuffer::{Channel, ID_SPREAD};
 use raw_window_handle::{RawDisplayHandle, RawWindowHandle};
 
+use crate::batch::Pending;
 use crate::error::{Result, VkError, VkResultExt};
-use crate::{Buffer, Context, MemoryLocation};
+use crate::output::DeviceImage;
+use crate::{Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation};
 
 /// How many frames the host may record ahead of the GPU.
 pub const FRAMES_IN_FLIGHT: usize = 2;
@@ -75,16 +79,129 @@ pub fn surface_extensions(display: RawDisplayHandle) -> Result<Vec<&'static CStr
         .collect())
 }
 
-/// The pixels of one frame: `width * height` RGBA texels of 8-bit sRGB-encoded values, row 0
-/// (the top) first.
-#[derive(Clone, Copy, Debug)]
-pub struct Picture<'a> {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `width * height * 4` bytes.
-    pub rgba: &'a [u8],
+/// The byte order of a 4-byte texel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TexelOrder {
+    /// Red in the first byte.
+    Rgba,
+    /// Blue in the first byte (`B8G8R8A8_*` formats).
+    Bgra,
+}
+
+/// Push constants of `shaders/present/` (`present.glsl`'s `Push`).
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct ChannelPush {
+    width: u32,
+    height: u32,
+    channel: u32,
+    bgra: u32,
+    id_spread: u32,
+}
+
+/// Workgroup side of the channel kernels (8 x 8 pixels).
+const CHANNEL_GROUP: u32 = 8;
+
+/// The GPU conversion of a rendered image's channel to 8-bit texels:
+/// `shaders/present/depth_range.comp` (the depth channel's range) and `channel.comp`. CPU twin:
+/// `imsynth_scene::view::channel::channel_rgba8`.
+pub struct ChannelPass<'c> {
+    depth_range: ComputePipeline<'c>,
+    channel: ComputePipeline<'c>,
+}
+
+impl<'c> ChannelPass<'c> {
+    /// Builds both pipelines.
+    ///
+    /// # Errors
+    /// A failed Vulkan call.
+    pub fn new(ctx: &'c Context) -> Result<Self> {
+        let push = std::mem::size_of::<ChannelPush>() as u32;
+        Ok(Self {
+            depth_range: ComputePipeline::new(
+                ctx,
+                "present.depth_range",
+                spirv!("present_depth_range"),
+                2,
+                push,
+            )?,
+            channel: ComputePipeline::new(
+                ctx,
+                "present.channel",
+                spirv!("present_channel"),
+                5,
+                push,
+            )?,
+        })
+    }
+
+    /// Records into `batch` the conversion of `channel` of `image` into `texels` (one 4-byte
+    /// texel per pixel, row 0 first, in `order`); `range` (8 bytes) holds the depth range.
+    ///
+    /// # Errors
+    /// `texels` or `range` too small ([`VkError::BufferUse`]), or a dispatch error.
+    pub fn record(
+        &self,
+        batch: &mut Batch<'_>,
+        image: &DeviceImage<'_>,
+        channel: Channel,
+        order: TexelOrder,
+        range: &Buffer<'_>,
+        texels: &Buffer<'_>,
+    ) -> Result<()> {
+        let pixels = u64::from(image.width) * u64::from(image.height);
+        for (buffer, bytes) in [(texels, pixels * 4), (range, 8)] {
+            if buffer.size() < bytes {
+                return Err(VkError::BufferUse {
+                    name: buffer.name().into(),
+                    reason: format!(
+                        "{} bytes, a {}x{} picture needs {bytes}",
+                        buffer.size(),
+                        image.width,
+                        image.height
+                    ),
+                });
+            }
+        }
+        let push = ChannelPush {
+            width: image.width,
+            height: image.height,
+            // CHANNEL_* of shaders/present/present.glsl.
+            channel: match channel {
+                Channel::Colour => 0,
+                Channel::Depth => 1,
+                Channel::Normal => 2,
+                Channel::Id => 3,
+                Channel::Prim => 4,
+            },
+            bgra: u32::from(order == TexelOrder::Bgra),
+            id_spread: ID_SPREAD,
+        };
+        let push = bytemuck::bytes_of(&push);
+        let groups = [
+            image.width.div_ceil(CHANNEL_GROUP),
+            image.height.div_ceil(CHANNEL_GROUP),
+            1,
+        ];
+        let out = &image.outputs;
+        if channel == Channel::Depth {
+            batch.fill(range, u32::MAX);
+            batch.dispatch(
+                &self.depth_range,
+                &[&out.normal_depth, range],
+                push,
+                groups,
+                "present.depth_range",
+            )?;
+        }
+        batch.dispatch(
+            &self.channel,
+            &[&out.color, &out.normal_depth, &out.ids, range, texels],
+            push,
+            groups,
+            "present.channel",
+        )
+    }
 }
 
 /// What [`Presenter::present`] did.
@@ -97,11 +214,81 @@ pub enum Shown {
     Skipped,
 }
 
+/// The swapchain extent for a window of `window` pixels on a surface with `caps`: the
+/// surface's current extent, or the window's size within the surface's limits where the
+/// surface leaves it to the swapchain (`0xFFFFFFFF`). `None` while the window or the surface
+/// has no area (minimised): then no frame is drawn and the swapchain is left as it is until
+/// the window has an area again.
+#[must_use]
+pub fn swapchain_extent(
+    window: [u32; 2],
+    caps: &vk::SurfaceCapabilitiesKHR,
+) -> Option<vk::Extent2D> {
+    let extent = if caps.current_extent.width == u32::MAX {
+        vk::Extent2D {
+            width: window[0].clamp(caps.min_image_extent.width, caps.max_image_extent.width),
+            height: window[1].clamp(caps.min_image_extent.height, caps.max_image_extent.height),
+        }
+    } else {
+        caps.current_extent
+    };
+    let empty = extent.width == 0 || extent.height == 0 || window.contains(&0);
+    (!empty).then_some(extent)
+}
+
+/// What a device offers for presenting to a window's surface, as queried.
+#[derive(Clone, Copy, Debug)]
+pub struct PresentSupport<'a> {
+    /// The device's name, for messages.
+    pub device: &'a str,
+    /// Whether the device was created with `VK_KHR_swapchain` ([`Context::swapchain`]).
+    pub swapchain: bool,
+    /// The queue family the context computes on (and presents from).
+    pub queue_family: u32,
+    /// `vkGetPhysicalDeviceSurfaceSupportKHR` of each queue family, in order.
+    pub presenting: &'a [bool],
+}
+
+/// The queue family that presents: the context's own, which must be able to present to the
+/// surface, on a device with `VK_KHR_swapchain`.
+///
+/// # Errors
+/// [`VkError::NoSurface`] (exit 69) with a one-line reason: no `VK_KHR_swapchain`, or the
+/// compute queue family cannot present (naming a family that can, if any).
+pub fn present_queue_family(support: &PresentSupport<'_>) -> Result<u32> {
+    let device = support.device;
+    if !support.swapchain {
+        return Err(VkError::NoSurface(format!(
+            "'{device}' does not offer VK_KHR_swapchain, so it cannot present to a window"
+        )));
+    }
+    let family = support.queue_family;
+    if support.presenting.get(family as usize) == Some(&true) {
+        return Ok(family);
+    }
+    let other = support.presenting.iter().position(|&p| p);
+    Err(VkError::NoSurface(match other {
+        Some(o) => format!(
+            "the compute queue (family {family}) of '{device}' cannot present to this window, \
+             only family {o} can (imsynth presents from its compute queue)"
+        ),
+        None => format!("no queue of '{device}' can present to this window"),
+    }))
+}
+
 struct Frame<'c> {
-    cmd: vk::CommandBuffer,
     acquired: vk::Semaphore,
-    in_flight: vk::Fence,
-    staging: Option<Buffer<'c>>,
+    range: Buffer<'c>,
+    texels: Option<Buffer<'c>>,
+    in_flight: Option<InFlight<'c>>,
+}
+
+/// A frame's submitted batch, the image it reads (kept alive until the batch is done) and the
+/// caller's tag for its timings.
+struct InFlight<'c> {
+    batch: Pending<'c>,
+    _image: Rc<DeviceImage<'c>>,
+    tag: u64,
 }
 
 /// A window's surface and swapchain on a context made with
@@ -113,6 +300,7 @@ pub struct Presenter<'c> {
     swapchain_loader: ash::khr::swapchain::Device,
     surface: vk::SurfaceKHR,
     mode: vk::PresentModeKHR,
+    pass: ChannelPass<'c>,
     swapchain: vk::SwapchainKHR,
     images: Vec<vk::Image>,
     copied: Vec<vk::Semaphore>,
@@ -122,6 +310,7 @@ pub struct Presenter<'c> {
     stale: bool,
     frames: Vec<Frame<'c>>,
     current: usize,
+    finished: Vec<(u64, Vec<DispatchTime>)>,
 }
 
 /// Formats the copy can fill, best first; each is 4 bytes per texel, RGBA or BGRA.
@@ -140,9 +329,9 @@ impl<'c> Presenter<'c> {
     /// `display` and `window` must stay valid until the presenter is dropped.
     ///
     /// # Errors
-    /// [`VkError::NoSurface`] when the context was made without the surface extensions or the
-    /// compute queue cannot present to the surface, [`VkError::MissingFeature`] when the surface
-    /// offers no usable format or usage, or a failed call.
+    /// [`VkError::NoSurface`] when the context was made without the surface extensions or
+    /// cannot present to the surface ([`present_queue_family`]), [`VkError::MissingFeature`]
+    /// when the surface offers no usable format or usage, or a failed call.
     pub unsafe fn new(
         ctx: &'c Context,
         display: RawDisplayHandle,
@@ -155,6 +344,7 @@ impl<'c> Presenter<'c> {
                 "the Vulkan context was made without the surface extensions".into(),
             ));
         }
+        let pass = ChannelPass::new(ctx)?;
         let surface_loader = ash::khr::surface::Instance::new(ctx.entry(), ctx.instance());
         let swapchain_loader = ash::khr::swapchain::Device::new(ctx.instance(), ctx.device());
         // SAFETY: the caller keeps the handles valid; the instance has the surface extensions.
@@ -168,6 +358,7 @@ impl<'c> Presenter<'c> {
             swapchain_loader,
             surface,
             mode: vk::PresentModeKHR::FIFO,
+            pass,
             swapchain: vk::SwapchainKHR::null(),
             images: Vec::new(),
             copied: Vec::new(),
@@ -177,22 +368,33 @@ impl<'c> Presenter<'c> {
             stale: true,
             frames: Vec::new(),
             current: 0,
+            finished: Vec::new(),
         };
         // From here on `presenter`'s Drop destroys whatever was made if a step fails.
-        let (pd, (_, family)) = (ctx.physical_device(), ctx.queue());
-        // SAFETY: valid physical device, family and surface.
-        let supported = unsafe {
-            presenter
-                .surface_loader
-                .get_physical_device_surface_support(pd, family, surface)
+        let pd = ctx.physical_device();
+        // SAFETY: valid physical device.
+        let families = unsafe {
+            ctx.instance()
+                .get_physical_device_queue_family_properties(pd)
         }
-        .vk("vkGetPhysicalDeviceSurfaceSupportKHR")?;
-        if !supported {
-            return Err(VkError::NoSurface(format!(
-                "the compute queue of '{}' cannot present to this window",
-                ctx.info().name
-            )));
+        .len();
+        let mut presenting = Vec::with_capacity(families);
+        for family in 0..families as u32 {
+            // SAFETY: valid physical device, family and surface.
+            let supported = unsafe {
+                presenter
+                    .surface_loader
+                    .get_physical_device_surface_support(pd, family, surface)
+            }
+            .vk("vkGetPhysicalDeviceSurfaceSupportKHR")?;
+            presenting.push(supported);
         }
+        present_queue_family(&PresentSupport {
+            device: &ctx.info().name,
+            swapchain: ctx.swapchain(),
+            queue_family: ctx.queue().1,
+            presenting: &presenting,
+        })?;
         // SAFETY: as above.
         let modes = unsafe {
             presenter
@@ -207,49 +409,35 @@ impl<'c> Presenter<'c> {
             let frame = presenter.make_frame(i)?;
             presenter.frames.push(frame);
         }
-        presenter.rebuild()?;
+        let caps = presenter.capabilities()?;
+        if let Some(extent) = swapchain_extent(size, &caps) {
+            presenter.rebuild(&caps, extent)?;
+        }
         Ok(presenter)
     }
 
     fn make_frame(&self, i: usize) -> Result<Frame<'c>> {
-        let device = self.ctx.device();
-        let alloc = vk::CommandBufferAllocateInfo::default()
-            .command_pool(self.ctx.command_pool())
-            .level(vk::CommandBufferLevel::PRIMARY)
-            .command_buffer_count(1);
-        // SAFETY: valid device and pool; each object is destroyed in Drop (a frame made in
-        // part is destroyed here).
-        unsafe {
-            let cmd = device
-                .allocate_command_buffers(&alloc)
-                .vk("vkAllocateCommandBuffers")?[0];
-            let acquired = match device.create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
-            {
-                Ok(s) => s,
-                Err(r) => {
-                    device.free_command_buffers(self.ctx.command_pool(), &[cmd]);
-                    return Err(VkError::call("vkCreateSemaphore", r));
-                }
-            };
-            let fence_info = vk::FenceCreateInfo::default().flags(vk::FenceCreateFlags::SIGNALED);
-            let in_flight = match device.create_fence(&fence_info, None) {
-                Ok(f) => f,
-                Err(r) => {
-                    device.destroy_semaphore(acquired, None);
-                    device.free_command_buffers(self.ctx.command_pool(), &[cmd]);
-                    return Err(VkError::call("vkCreateFence", r));
-                }
-            };
-            self.ctx.set_name(cmd, &format!("present.frame{i}.cmd"));
+        let range = Buffer::new(
+            self.ctx,
+            &format!("present.frame{i}.depth_range"),
+            8,
+            MemoryLocation::GpuOnly,
+        )?;
+        // SAFETY: valid device; destroyed in Drop.
+        let acquired = unsafe {
             self.ctx
-                .set_name(in_flight, &format!("present.frame{i}.fence"));
-            Ok(Frame {
-                cmd,
-                acquired,
-                in_flight,
-                staging: None,
-            })
+                .device()
+                .create_semaphore(&vk::SemaphoreCreateInfo::default(), None)
         }
+        .vk("vkCreateSemaphore")?;
+        self.ctx
+            .set_name(acquired, &format!("present.frame{i}.acquired"));
+        Ok(Frame {
+            acquired,
+            range,
+            texels: None,
+            in_flight: None,
+        })
     }
 
     /// The present mode in use (FIFO where the one asked for is not supported).
@@ -268,7 +456,8 @@ impl<'c> Presenter<'c> {
         self.format
     }
 
-    /// The swapchain's size in pixels (zero while the window has no area).
+    /// The swapchain's size in pixels (zero before the window first had an area; while it has
+    /// none, the size of the swapchain kept meanwhile).
     #[must_use]
     pub fn extent(&self) -> [u32; 2] {
         [self.extent.width, self.extent.height]
@@ -288,34 +477,21 @@ impl<'c> Presenter<'c> {
         unsafe { self.ctx.device().device_wait_idle() }.vk("vkDeviceWaitIdle")
     }
 
-    /// Builds the swapchain for the current window size from the surface's capabilities and
-    /// formats, replacing the old one; leaves none while the window has no area.
-    fn rebuild(&mut self) -> Result<()> {
+    fn capabilities(&self) -> Result<vk::SurfaceCapabilitiesKHR> {
+        // SAFETY: valid physical device and surface.
+        unsafe {
+            self.surface_loader
+                .get_physical_device_surface_capabilities(self.ctx.physical_device(), self.surface)
+        }
+        .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")
+    }
+
+    /// Builds a swapchain of `extent` from the surface's capabilities and formats, replacing
+    /// the old one.
+    fn rebuild(&mut self, caps: &vk::SurfaceCapabilitiesKHR, extent: vk::Extent2D) -> Result<()> {
         self.wait_idle()?;
         let pd = self.ctx.physical_device();
-        // SAFETY: valid physical device and surface.
-        let caps = unsafe {
-            self.surface_loader
-                .get_physical_device_surface_capabilities(pd, self.surface)
-        }
-        .vk("vkGetPhysicalDeviceSurfaceCapabilitiesKHR")?;
-        let extent = if caps.current_extent.width == u32::MAX {
-            vk::Extent2D {
-                width: self.window_size[0]
-                    .clamp(caps.min_image_extent.width, caps.max_image_extent.width),
-                height: self.window_size[1]
-                    .clamp(caps.min_image_extent.height, caps.max_image_extent.height),
-            }
-        } else {
-            caps.current_extent
-        };
         let old = std::mem::replace(&mut self.swapchain, vk::SwapchainKHR::null());
-        let empty = extent.width == 0 || extent.height == 0 || self.window_size.contains(&0);
-        if empty {
-            self.destroy_swapchain(old);
-            self.extent = vk::Extent2D::default();
-            return Ok(());
-        }
         let need = vk::ImageUsageFlags::TRANSFER_DST;
         if !caps.supported_usage_flags.contains(need) {
             self.destroy_swapchain(old);
@@ -406,50 +582,36 @@ impl<'c> Presenter<'c> {
         self.images.clear();
     }
 
-    /// Shows `picture`, centred in the window (cropped when larger, on black when smaller),
-    /// after rebuilding the swapchain if the window changed; skips a window with no area.
+    /// Shows `channel` of `image`, centred in the window (cropped when larger, on black when
+    /// smaller), after rebuilding the swapchain if the window changed; skips a window with no
+    /// area. The GPU times of the frame's conversion and copy come later from
+    /// [`Presenter::take_timings`] under `tag`. `image` is kept until its frame is done.
     ///
     /// # Errors
-    /// A picture whose bytes do not match its size ([`VkError::BufferUse`]), a fence wait past
-    /// the context's timeout, device lost, or a failed call.
-    pub fn present(&mut self, picture: &Picture<'_>) -> Result<Shown> {
-        let texels = picture.width as usize * picture.height as usize;
-        if picture.rgba.len() != texels * 4 || texels == 0 {
-            return Err(VkError::BufferUse {
-                name: "present.staging".into(),
-                reason: format!(
-                    "a {}x{} picture needs {} bytes, got {}",
-                    picture.width,
-                    picture.height,
-                    texels * 4,
-                    picture.rgba.len()
-                ),
-            });
-        }
+    /// A swapchain the surface cannot give ([`VkError::MissingFeature`]), an earlier frame's
+    /// wait past the context's timeout, device lost, or a failed call.
+    pub fn present(
+        &mut self,
+        image: Rc<DeviceImage<'c>>,
+        channel: Channel,
+        tag: u64,
+    ) -> Result<Shown> {
         if self.stale {
-            self.rebuild()?;
-        }
-        if self.swapchain == vk::SwapchainKHR::null() {
-            return Ok(Shown::Skipped);
+            let caps = self.capabilities()?;
+            match swapchain_extent(self.window_size, &caps) {
+                Some(extent) => self.rebuild(&caps, extent)?,
+                None => return Ok(Shown::Skipped),
+            }
         }
         let ctx = self.ctx;
-        let device = ctx.device();
         let timeout = ctx.timeout();
         let nanos = u64::try_from(timeout.as_nanos()).unwrap_or(u64::MAX);
-        let frame = &self.frames[self.current];
-        // SAFETY: the fence belongs to this device.
-        match unsafe { device.wait_for_fences(&[frame.in_flight], true, nanos) } {
-            Ok(()) => {}
-            Err(vk::Result::TIMEOUT) => {
-                return Err(VkError::Timeout {
-                    what: "a presented frame".into(),
-                    seconds: timeout.as_secs_f64(),
-                })
-            }
-            Err(r) => return Err(VkError::call("vkWaitForFences", r)),
+        let frame = &mut self.frames[self.current];
+        if let Some(done) = frame.in_flight.take() {
+            self.finished.push((done.tag, done.batch.wait()?));
         }
-        // SAFETY: valid swapchain and unsignalled semaphore (its last wait has completed, the
-        // frame's fence says so).
+        // SAFETY: valid swapchain and unsignalled semaphore (its last wait has completed: the
+        // frame's batch is done).
         let acquired = unsafe {
             self.swapchain_loader.acquire_next_image(
                 self.swapchain,
@@ -461,7 +623,7 @@ impl<'c> Presenter<'c> {
         let index = match acquired {
             Ok((index, suboptimal)) => {
                 self.stale |= suboptimal;
-                index
+                index as usize
             }
             Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => {
                 self.stale = true;
@@ -475,101 +637,25 @@ impl<'c> Presenter<'c> {
             }
             Err(r) => return Err(VkError::call("vkAcquireNextImageKHR", r)),
         };
-        let bytes = self.staging_bytes(picture);
-        let frame = &mut self.frames[self.current];
-        let size = bytes.len() as u64;
-        if frame.staging.as_ref().is_none_or(|b| b.size() < size) {
-            let name = format!("present.frame{}.staging", self.current);
-            frame.staging = Some(Buffer::new(ctx, &name, size, MemoryLocation::CpuToGpu)?);
+        let size = u64::from(image.width) * u64::from(image.height) * 4;
+        if frame.texels.as_ref().is_none_or(|b| b.size() < size) {
+            let name = format!("present.frame{}.texels", self.current);
+            frame.texels = Some(Buffer::new(ctx, &name, size, MemoryLocation::GpuOnly)?);
         }
-        let staging = frame.staging.as_mut().ok_or_else(|| VkError::BufferUse {
-            name: "present.staging".into(),
-            reason: "no staging buffer".into(),
+        let texels = frame.texels.as_ref().ok_or_else(|| VkError::BufferUse {
+            name: "present.texels".into(),
+            reason: "no texel buffer".into(),
         })?;
-        staging.write(&bytes)?;
-        let (cmd, staging) = (frame.cmd, staging.handle());
-        let image = self.images[index as usize];
-        self.record(cmd, staging, image, picture)?;
-        let frame = &self.frames[self.current];
-        let waits = [frame.acquired];
-        let stages = [vk::PipelineStageFlags::TRANSFER];
-        let signals = [self.copied[index as usize]];
-        let cmds = [cmd];
-        let submit = vk::SubmitInfo::default()
-            .wait_semaphores(&waits)
-            .wait_dst_stage_mask(&stages)
-            .command_buffers(&cmds)
-            .signal_semaphores(&signals);
-        let (queue, _) = ctx.queue();
-        // SAFETY: the fence is signalled (waited above) and reset just before its submit; the
-        // command buffer is fully recorded.
-        unsafe {
-            device
-                .reset_fences(&[frame.in_flight])
-                .vk("vkResetFences")?;
-            device
-                .queue_submit(queue, &[submit], frame.in_flight)
-                .vk("vkQueueSubmit")?;
-        }
-        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
-        let swapchains = [self.swapchain];
-        let indices = [index];
-        let present = vk::PresentInfoKHR::default()
-            .wait_semaphores(&signals)
-            .swapchains(&swapchains)
-            .image_indices(&indices);
-        // SAFETY: the image was acquired and its copy submitted, signalling `signals`.
-        match unsafe { self.swapchain_loader.queue_present(queue, &present) } {
-            Ok(suboptimal) => self.stale |= suboptimal,
-            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
-            Err(r) => return Err(VkError::call("vkQueuePresentKHR", r)),
-        }
-        Ok(Shown::Presented)
-    }
-
-    /// `picture`'s bytes in the swapchain format's channel order.
-    fn staging_bytes(&self, picture: &Picture<'_>) -> Vec<u8> {
-        let bgra = matches!(
+        let order = if matches!(
             self.format,
             vk::Format::B8G8R8A8_SRGB | vk::Format::B8G8R8A8_UNORM
-        );
-        if !bgra {
-            return picture.rgba.to_vec();
-        }
-        picture
-            .rgba
-            .chunks_exact(4)
-            .flat_map(|p| [p[2], p[1], p[0], p[3]])
-            .collect()
-    }
-
-    /// Records the clear (when the picture does not cover the image), the copy and the layout
-    /// transitions of one frame.
-    fn record(
-        &self,
-        cmd: vk::CommandBuffer,
-        staging: vk::Buffer,
-        image: vk::Image,
-        picture: &Picture<'_>,
-    ) -> Result<()> {
-        let device = self.ctx.device();
-        let range = vk::ImageSubresourceRange::default()
-            .aspect_mask(vk::ImageAspectFlags::COLOR)
-            .level_count(1)
-            .layer_count(1);
-        let barrier = |old, new, src_access, dst_access| {
-            vk::ImageMemoryBarrier::default()
-                .old_layout(old)
-                .new_layout(new)
-                .src_access_mask(src_access)
-                .dst_access_mask(dst_access)
-                .src_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .dst_queue_family_index(vk::QUEUE_FAMILY_IGNORED)
-                .image(image)
-                .subresource_range(range)
+        ) {
+            TexelOrder::Bgra
+        } else {
+            TexelOrder::Rgba
         };
         let (ew, eh) = (self.extent.width, self.extent.height);
-        let (pw, ph) = (picture.width, picture.height);
+        let (pw, ph) = (image.width, image.height);
         // Centred: where the picture starts in the image, and which part of it is copied.
         let (dx, sx, w) = centre(pw, ew);
         let (dy, sy, h) = centre(ph, eh);
@@ -592,83 +678,63 @@ impl<'c> Presenter<'c> {
                 height: h,
                 depth: 1,
             });
-        let transfer = vk::PipelineStageFlags::TRANSFER;
-        // SAFETY: the frame's fence was waited, so its command buffer is free to re-record;
-        // every handle belongs to this device.
-        unsafe {
-            device
-                .reset_command_buffer(cmd, vk::CommandBufferResetFlags::empty())
-                .vk("vkResetCommandBuffer")?;
-            let begin = vk::CommandBufferBeginInfo::default()
-                .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT);
-            device
-                .begin_command_buffer(cmd, &begin)
-                .vk("vkBeginCommandBuffer")?;
-            self.ctx.begin_label(cmd, "present.copy");
-            device.cmd_pipeline_barrier(
-                cmd,
-                transfer,
-                transfer,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    vk::ImageLayout::UNDEFINED,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::AccessFlags::empty(),
-                    vk::AccessFlags::TRANSFER_WRITE,
-                )],
-            );
-            if w < ew || h < eh {
-                let black = vk::ClearColorValue {
-                    float32: [0.0, 0.0, 0.0, 1.0],
-                };
-                device.cmd_clear_color_image(
-                    cmd,
-                    image,
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    &black,
-                    &[range],
-                );
-                device.cmd_pipeline_barrier(
-                    cmd,
-                    transfer,
-                    transfer,
-                    vk::DependencyFlags::empty(),
-                    &[],
-                    &[],
-                    &[barrier(
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                        vk::AccessFlags::TRANSFER_WRITE,
-                        vk::AccessFlags::TRANSFER_WRITE,
-                    )],
-                );
-            }
-            device.cmd_copy_buffer_to_image(
-                cmd,
-                staging,
-                image,
-                vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                &[region],
-            );
-            device.cmd_pipeline_barrier(
-                cmd,
-                transfer,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                vk::DependencyFlags::empty(),
-                &[],
-                &[],
-                &[barrier(
-                    vk::ImageLayout::TRANSFER_DST_OPTIMAL,
-                    vk::ImageLayout::PRESENT_SRC_KHR,
-                    vk::AccessFlags::TRANSFER_WRITE,
-                    vk::AccessFlags::empty(),
-                )],
-            );
-            self.ctx.end_label(cmd);
-            device.end_command_buffer(cmd).vk("vkEndCommandBuffer")?;
+        let black = (w < ew || h < eh).then_some([0.0, 0.0, 0.0, 1.0]);
+        let mut batch = Batch::new(ctx, "present")?;
+        self.pass
+            .record(&mut batch, &image, channel, order, &frame.range, texels)?;
+        batch.copy_to_image(
+            texels,
+            self.images[index],
+            &region,
+            black,
+            vk::ImageLayout::PRESENT_SRC_KHR,
+            "present.copy",
+        )?;
+        let signals = [self.copied[index]];
+        let batch = batch.submit_with(
+            &[(frame.acquired, vk::PipelineStageFlags::TRANSFER)],
+            &signals,
+        )?;
+        frame.in_flight = Some(InFlight {
+            batch,
+            _image: image,
+            tag,
+        });
+        self.current = (self.current + 1) % FRAMES_IN_FLIGHT;
+        let swapchains = [self.swapchain];
+        let indices = [index as u32];
+        let present = vk::PresentInfoKHR::default()
+            .wait_semaphores(&signals)
+            .swapchains(&swapchains)
+            .image_indices(&indices);
+        let (queue, _) = ctx.queue();
+        // SAFETY: the image was acquired and its copy submitted, signalling `signals`.
+        match unsafe { self.swapchain_loader.queue_present(queue, &present) } {
+            Ok(suboptimal) => self.stale |= suboptimal,
+            Err(vk::Result::ERROR_OUT_OF_DATE_KHR) => self.stale = true,
+            Err(r) => return Err(VkError::call("vkQueuePresentKHR", r)),
         }
+        Ok(Shown::Presented)
+    }
+
+    /// The GPU times (`present.depth_range` for the depth channel, `present.channel`,
+    /// `present.copy`) of the frames whose batches finished since the last call, each with
+    /// its `tag`, oldest first.
+    pub fn take_timings(&mut self) -> Vec<(u64, Vec<DispatchTime>)> {
+        std::mem::take(&mut self.finished)
+    }
+
+    /// Waits for every frame in flight; their timings join [`Presenter::take_timings`].
+    ///
+    /// # Errors
+    /// A wait past the context's timeout, device lost, or a failed call.
+    pub fn finish(&mut self) -> Result<()> {
+        for frame in &mut self.frames {
+            if let Some(done) = frame.in_flight.take() {
+                self.finished.push((done.tag, done.batch.wait()?));
+            }
+        }
+        self.finished.sort_by_key(|(tag, _)| *tag);
         Ok(())
     }
 }
@@ -691,10 +757,8 @@ impl Drop for Presenter<'_> {
         unsafe {
             let _ = device.device_wait_idle();
             for frame in self.frames.drain(..) {
-                device.destroy_fence(frame.in_flight, None);
+                drop(frame.in_flight);
                 device.destroy_semaphore(frame.acquired, None);
-                device.free_command_buffers(self.ctx.command_pool(), &[frame.cmd]);
-                drop(frame.staging);
             }
         }
         let old = std::mem::replace(&mut self.swapchain, vk::SwapchainKHR::null());
@@ -706,7 +770,71 @@ impl Drop for Presenter<'_> {
 
 #[cfg(test)]
 mod tests {
-    use super::centre;
+    use super::{centre, present_queue_family, swapchain_extent, PresentSupport};
+    use crate::VkError;
+    use ash::vk;
+
+    fn caps(current: [u32; 2], min: [u32; 2], max: [u32; 2]) -> vk::SurfaceCapabilitiesKHR {
+        let e = |[width, height]: [u32; 2]| vk::Extent2D { width, height };
+        vk::SurfaceCapabilitiesKHR {
+            current_extent: e(current),
+            min_image_extent: e(min),
+            max_image_extent: e(max),
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn a_window_without_area_gets_no_swapchain_extent() {
+        let e = |width, height| Some(vk::Extent2D { width, height });
+        // X11: the surface's extent is the window's.
+        let x11 = caps([640, 480], [640, 480], [640, 480]);
+        assert_eq!(swapchain_extent([640, 480], &x11), e(640, 480));
+        // The window was minimised (winit reports 0 x 0) before the surface noticed.
+        assert_eq!(swapchain_extent([0, 0], &x11), None);
+        assert_eq!(swapchain_extent([640, 0], &x11), None);
+        // A minimised window on Windows: current and largest extent 0 x 0.
+        let minimised = caps([0, 0], [0, 0], [0, 0]);
+        assert_eq!(swapchain_extent([640, 480], &minimised), None);
+        // Wayland: the swapchain decides, within the surface's limits.
+        let free = caps([u32::MAX, u32::MAX], [1, 1], [4096, 4096]);
+        assert_eq!(swapchain_extent([300, 200], &free), e(300, 200));
+        assert_eq!(swapchain_extent([9000, 200], &free), e(4096, 200));
+        assert_eq!(swapchain_extent([0, 200], &free), None);
+    }
+
+    /// A single line, and the error that exits 69 (`VkError::NoSurface`, tools/src/exit.rs).
+    fn one_line_no_surface(r: crate::Result<u32>) -> String {
+        match r {
+            Err(VkError::NoSurface(m)) => {
+                assert!(!m.contains('\n'), "one line: {m}");
+                m
+            }
+            other => panic!("expected NoSurface, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn presenting_needs_the_swapchain_extension_and_a_compute_queue_that_presents() {
+        let support = |swapchain, presenting| PresentSupport {
+            device: "gpu",
+            swapchain,
+            queue_family: 1,
+            presenting,
+        };
+        assert_eq!(
+            present_queue_family(&support(true, &[false, true])).unwrap(),
+            1
+        );
+        let m = one_line_no_surface(present_queue_family(&support(false, &[true, true])));
+        assert!(m.contains("VK_KHR_swapchain") && m.contains("'gpu'"), "{m}");
+        let m = one_line_no_surface(present_queue_family(&support(true, &[true, false])));
+        assert!(m.contains("family 1") && m.contains("only family 0"), "{m}");
+        let m = one_line_no_surface(present_queue_family(&support(true, &[false, false])));
+        assert!(m.contains("no queue of 'gpu' can present"), "{m}");
+        // A family list shorter than the queue family (a driver's inconsistent answer).
+        one_line_no_surface(present_queue_family(&support(true, &[true])));
+    }
 
     #[test]
     fn pictures_are_centred_and_cropped_symmetrically() {

@@ -5,7 +5,7 @@
 //! `imsynth_kernel::raytrace`, and results agree with it (hit triangles exactly, colours within
 //! float rounding).
 
-use crate::output::Outputs;
+use crate::output::{DeviceImage, Outputs};
 use crate::{
     Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, SceneBuffers,
     VkError,
@@ -112,6 +112,30 @@ impl<'c> RayTracer<'c> {
     /// # Errors
     /// A depth over the shader's stack, a device limit, a timeout or a failed Vulkan call.
     pub fn render_uploaded(&self, ts: &TraceScene, scene: &SceneBuffers<'_>) -> Result<Traced> {
+        let image = self.trace(ts, scene)?;
+        Ok(Traced {
+            framebuffer: image.read()?,
+            timings: image.timings,
+            bvh: ts.bvh.stats,
+        })
+    }
+
+    /// As [`RayTracer::render`], leaving the image in its output buffers (no read-back; the
+    /// viewer presents it from there).
+    ///
+    /// # Errors
+    /// As [`RayTracer::render`].
+    pub fn render_to_device(
+        &self,
+        scene: &imsynth_kernel::scene::Scene,
+        options: &TraceOptions,
+    ) -> Result<DeviceImage<'c>> {
+        let prepared = prepare(scene, options)?;
+        let buffers = SceneBuffers::upload(self.ctx, &prepared.prepared)?;
+        self.trace(&prepared, &buffers)
+    }
+
+    fn trace(&self, ts: &TraceScene, scene: &SceneBuffers<'_>) -> Result<DeviceImage<'c>> {
         let ctx = self.ctx;
         if ts.params.max_depth > MAX_TRACE_DEPTH {
             return Err(VkError::Trace(TraceError::Depth {
@@ -158,11 +182,11 @@ impl<'c> RayTracer<'c> {
             "raytrace.render",
         )?;
         let timings = batch.submit()?;
-        let framebuffer = out.read(f.width, f.height)?;
-        Ok(Traced {
-            framebuffer,
+        Ok(DeviceImage {
+            outputs: out,
+            width: f.width,
+            height: f.height,
             timings,
-            bvh: ts.bvh.stats,
         })
     }
 

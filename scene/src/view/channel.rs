@@ -1,6 +1,9 @@
 //! What the viewer shows of a framebuffer: the colour (sRGB-encoded, the bytes of the PNG
-//! preview) or one of the other channels as false colours, each as 8-bit RGBA bytes ready to
-//! present.
+//! preview) or one of the other channels as false colours, each as 8-bit RGBA bytes.
+//!
+//! The viewer converts on the GPU (`shaders/present/channel.comp`, recorded by
+//! `imsynth_vk::present::ChannelPass`); [`channel_rgba8`] is that shader's f32 CPU twin, the
+//! definition its test compares against (`tests/tests/view_channel_gpu_cpu.rs`).
 //!
 //! Ids (object and primitive) are shown exactly: `id * ID_SPREAD mod 2^24` as 24-bit RGB.
 //! Multiplying by an odd number is a bijection of the integers mod 2^24, so every id below
@@ -8,65 +11,9 @@
 //! id back from a screenshot. Id 0 (background) is black.
 
 use imsynth_kernel::framebuffer::Framebuffer;
+pub use imsynth_kernel::framebuffer::{Channel, ID_SPREAD};
 
 use crate::io::png::preview_rgba8;
-
-/// Which framebuffer channel is shown.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Channel {
-    /// Linear colour, sRGB-encoded.
-    #[default]
-    Colour,
-    /// View depth as grey: the nearest visible point white, the farthest dark grey, nothing
-    /// black.
-    Depth,
-    /// World normal `n * 0.5 + 0.5` as RGB; black where nothing is hit.
-    Normal,
-    /// Object id as false colour ([`id_false_colour`]).
-    Id,
-    /// Primitive (triangle) id as false colour.
-    Prim,
-}
-
-impl Channel {
-    /// Every channel, in the order the viewer's key cycles them.
-    pub const ALL: [Self; 5] = [
-        Self::Colour,
-        Self::Depth,
-        Self::Normal,
-        Self::Id,
-        Self::Prim,
-    ];
-
-    /// The name in scripts and in the title bar.
-    #[must_use]
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::Colour => "colour",
-            Self::Depth => "depth",
-            Self::Normal => "normal",
-            Self::Id => "id",
-            Self::Prim => "prim",
-        }
-    }
-
-    /// The channel called `name`.
-    #[must_use]
-    pub fn from_name(name: &str) -> Option<Self> {
-        Self::ALL.into_iter().find(|c| c.name() == name)
-    }
-
-    /// The next channel in [`Channel::ALL`], wrapping.
-    #[must_use]
-    pub fn next(self) -> Self {
-        let i = Self::ALL.iter().position(|&c| c == self).unwrap_or(0);
-        Self::ALL[(i + 1) % Self::ALL.len()]
-    }
-}
-
-/// The odd multiplier that spreads ids over the 24-bit colours (the golden ratio's fraction in
-/// 24 bits, made odd).
-pub const ID_SPREAD: u32 = 0x9E_3779;
 
 /// `ID_SPREAD`'s inverse mod 2^24 (Newton's iteration `x <- x (2 - a x)` doubles the correct
 /// low bits each step: 3, 6, 12, 24).

@@ -4,20 +4,20 @@
 //! and the GPU time of every stage of the last frame. Keys and script format: docs/viewer.md.
 
 use std::path::{Path, PathBuf};
+use std::rc::Rc;
 use std::sync::mpsc::{self, Receiver, TryRecvError};
 use std::time::Instant;
 
-use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::raytrace::TraceOptions;
 use imsynth_scene::format::{default_scene, load_scene, LoadedScene, Overrides};
 use imsynth_scene::io::atomic_write::write_bytes_atomically;
 use imsynth_scene::io::exr::{write_exr, ExrMetadata};
 use imsynth_scene::render::{Backend, Renderers};
-use imsynth_scene::view::channel::channel_rgba8;
 use imsynth_scene::view::script::{parse_script, Action, Event, FrameStep, Pick};
 use imsynth_scene::view::state::{Effect, ViewState};
 use imsynth_scene::{Error, FileError};
-use imsynth_vk::present::{surface_extensions, Picture, PresentMode, Presenter, Shown};
+use imsynth_vk::output::DeviceImage;
+use imsynth_vk::present::{surface_extensions, PresentMode, Presenter, Shown};
 use imsynth_vk::{Context, ContextOptions, DispatchTime, VkError};
 use serde::Serialize;
 use winit::application::ApplicationHandler;
@@ -52,7 +52,7 @@ struct FrameTiming {
     channel: &'static str,
     /// Wall time from the start of the render to the queued present, milliseconds.
     wall_ms: f64,
-    /// GPU time of each dispatch, in order.
+    /// GPU time of each dispatch of the render, then of the present's conversion and copy.
     stages: Vec<StageTiming>,
 }
 
@@ -133,6 +133,7 @@ pub fn view(args: &ViewArgs) -> Result<(), Error> {
         waiting: None,
         stdin,
         last: None,
+        present_stages: Vec::new(),
         timings: Vec::new(),
         keep_timings: args.json_timings.is_some(),
         screenshots: 0,
@@ -144,16 +145,24 @@ pub fn view(args: &ViewArgs) -> Result<(), Error> {
     event_loop.set_control_flow(ControlFlow::Poll);
     let run = event_loop.run_app(&mut app);
     let App {
-        error,
-        timings,
-        presenter,
+        mut error,
+        mut timings,
+        mut presenter,
         window,
         renderers,
+        last,
         ..
     } = app;
+    if let (None, Some(p)) = (&error, &mut presenter) {
+        match p.finish() {
+            Ok(()) => add_present_stages(&mut timings, p.take_timings()),
+            Err(e) => error = Some(e.into()),
+        }
+    }
     // Reverse order: the swapchain and surface before the window, the renderers' pipelines
     // and buffers, all before the context.
     drop(presenter);
+    drop(last);
     drop(window);
     drop(renderers);
     if let Some(e) = error {
@@ -188,6 +197,23 @@ fn window_line(window: &Window, handle: RawWindowHandle) {
     };
     let at = window.inner_position().unwrap_or_default();
     println!("window: 0x{id:x} at {},{}", at.x, at.y);
+}
+
+/// Appends the present's GPU stages to the frames they belong to (their tags are frame
+/// indices; `timings` is empty without `--json-timings`).
+fn add_present_stages(timings: &mut [FrameTiming], done: Vec<(u64, Vec<DispatchTime>)>) {
+    for (index, stages) in done {
+        if let Some(frame) = timings.get_mut(index as usize) {
+            frame.stages.extend(stages.iter().map(stage_timing));
+        }
+    }
+}
+
+fn stage_timing(s: &DispatchTime) -> StageTiming {
+    StageTiming {
+        label: s.label.clone(),
+        gpu_ms: s.duration_ns * 1e-6,
+    }
 }
 
 /// A thread forwarding stdin's lines (ending with its end of file); used by `wait-stdin`.
@@ -226,7 +252,10 @@ struct App<'c> {
     drawn: u64,
     waiting: Option<Waiting>,
     stdin: Option<Receiver<()>>,
-    last: Option<Framebuffer>,
+    /// The last frame presented, for a screenshot key.
+    last: Option<Rc<DeviceImage<'c>>>,
+    /// The GPU stages of the last frame whose present finished, for the title bar.
+    present_stages: Vec<DispatchTime>,
     timings: Vec<FrameTiming>,
     keep_timings: bool,
     screenshots: u32,
@@ -345,28 +374,28 @@ impl App<'_> {
             Backend::Gpu,
         )?;
         let scene = self.state.scene(&frame)?;
-        let (framebuffer, stages) =
-            self.renderers
-                .render_timed(&scene, self.state.renderer, Backend::Gpu, &self.trace)?;
-        let rgba = channel_rgba8(&framebuffer, self.state.channel);
-        let picture = Picture {
-            width: framebuffer.width,
-            height: framebuffer.height,
-            rgba: &rgba,
-        };
+        let image = Rc::new(self.renderers.render_to_device(
+            &scene,
+            self.state.renderer,
+            &self.trace,
+        )?);
         let Some(presenter) = &mut self.presenter else {
             return Ok(true);
         };
-        let shown = presenter.present(&picture)?;
+        let shown = presenter.present(Rc::clone(&image), self.state.channel, self.drawn)?;
         let wall_ms = started.elapsed().as_secs_f64() * 1e3;
+        let done = presenter.take_timings();
         for path in shots {
-            self.screenshot(&path, &framebuffer)?;
+            self.screenshot(&path, &image)?;
         }
-        self.last = Some(framebuffer);
+        if let Some((_, stages)) = done.last() {
+            self.present_stages.clone_from(stages);
+        }
+        add_present_stages(&mut self.timings, done);
         if shown == Shown::Skipped {
             return Ok(true);
         }
-        self.title(wall_ms, &stages);
+        self.title(wall_ms, &image.timings);
         if self.keep_timings {
             self.timings.push(FrameTiming {
                 index: self.drawn,
@@ -374,15 +403,10 @@ impl App<'_> {
                 renderer: self.state.renderer.name(),
                 channel: self.state.channel.name(),
                 wall_ms,
-                stages: stages
-                    .iter()
-                    .map(|s| StageTiming {
-                        label: s.label.clone(),
-                        gpu_ms: s.duration_ns * 1e-6,
-                    })
-                    .collect(),
+                stages: image.timings.iter().map(stage_timing).collect(),
             });
         }
+        self.last = Some(image);
         self.drawn += 1;
         if let Some(waiting) = &mut self.waiting {
             waiting.held += 1;
@@ -404,6 +428,7 @@ impl App<'_> {
         };
         let gpu: Vec<String> = stages
             .iter()
+            .chain(&self.present_stages)
             .map(|s| format!("{} {:.2}", s.label, s.duration_ns * 1e-6))
             .collect();
         window.set_title(&format!(
@@ -413,9 +438,9 @@ impl App<'_> {
         ));
     }
 
-    /// Writes `framebuffer` as an EXR, as `imsynth render` would.
-    fn screenshot(&self, path: &Path, framebuffer: &Framebuffer) -> Result<(), Error> {
-        write_exr(path, framebuffer, &self.meta)?;
+    /// Reads `image` back and writes it as an EXR, as `imsynth render` would.
+    fn screenshot(&self, path: &Path, image: &DeviceImage<'_>) -> Result<(), Error> {
+        write_exr(path, &image.read()?, &self.meta)?;
         println!("wrote {}", path.display());
         Ok(())
     }
@@ -478,7 +503,7 @@ impl App<'_> {
             Effect::Exit => event_loop.exit(),
             Effect::Screenshot(path) => {
                 let result = match &self.last {
-                    Some(framebuffer) => self.screenshot(&path, framebuffer),
+                    Some(image) => self.screenshot(&path, image),
                     None => Ok(()),
                 };
                 if let Err(e) = result {

@@ -3,6 +3,8 @@
 
 #![allow(dead_code)] // Each test file uses its own subset.
 
+pub mod xvfb;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

@@ -5,7 +5,7 @@
 
 pub mod vertex;
 
-use crate::output::Outputs;
+use crate::output::{DeviceImage, Outputs};
 use crate::{
     Batch, Buffer, ComputePipeline, Context, DispatchTime, MemoryLocation, Result, SceneBuffers,
     VkError,
@@ -127,7 +127,8 @@ impl<'c> ZBuffer<'c> {
     /// # Errors
     /// A device limit, a timeout or a failed Vulkan call.
     pub fn render_uploaded(&self, scene: &mut SceneBuffers<'_>) -> Result<Rendered> {
-        self.render_stages(scene, Stage::Vertex, &Handoff::default(), None)
+        self.render_stages(scene, Stage::Vertex, &Handoff::default(), None)?
+            .read()
     }
 
     /// As [`ZBuffer::render_uploaded`], with `before` recording commands on the scene's
@@ -143,7 +144,8 @@ impl<'c> ZBuffer<'c> {
         scene: &mut SceneBuffers<'_>,
         before: &Before<'_>,
     ) -> Result<Rendered> {
-        self.render_stages(scene, Stage::Vertex, &Handoff::default(), Some(before))
+        self.render_stages(scene, Stage::Vertex, &Handoff::default(), Some(before))?
+            .read()
     }
 
     /// Renders an uploaded scene from stage `start` on, reading what the earlier stages would
@@ -158,7 +160,21 @@ impl<'c> ZBuffer<'c> {
         start: Stage,
         handoff: &Handoff,
     ) -> Result<Rendered> {
-        self.render_stages(scene, start, handoff, None)
+        self.render_stages(scene, start, handoff, None)?.read()
+    }
+
+    /// As [`ZBuffer::render_from`], leaving the image in its output buffers (no read-back; the
+    /// viewer presents it from there).
+    ///
+    /// # Errors
+    /// As [`ZBuffer::render_from`].
+    pub fn render_to_device(
+        &self,
+        scene: &mut SceneBuffers<'_>,
+        start: Stage,
+        handoff: &Handoff,
+    ) -> Result<DeviceImage<'c>> {
+        Ok(self.render_stages(scene, start, handoff, None)?.image)
     }
 
     fn render_stages(
@@ -167,7 +183,7 @@ impl<'c> ZBuffer<'c> {
         start: Stage,
         handoff: &Handoff,
         before: Option<&Before<'_>>,
-    ) -> Result<Rendered> {
+    ) -> Result<Pass<'c>> {
         let missing = |what: &str| VkError::BufferUse {
             name: "zbuffer".into(),
             reason: format!(
@@ -234,7 +250,7 @@ impl<'c> ZBuffer<'c> {
         start: Stage,
         handoff: &Handoff,
         before: Option<&Before<'_>>,
-    ) -> Result<Rendered> {
+    ) -> Result<Pass<'c>> {
         let ctx = self.ctx;
         let params = scene.params();
         let pixels = u64::from(params.width) * u64::from(params.height);
@@ -411,19 +427,46 @@ impl<'c> ZBuffer<'c> {
             [c[0], c[1]]
         };
         let n = pixels as usize;
-        let framebuffer = out.read(params.width, params.height)?;
         let (visibility, clip_out) = if self.keep {
             (Some(vis.read(n)?), Some(clip.read(verts as usize)?))
         } else {
             (None, None)
         };
-        Ok(Rendered {
-            framebuffer,
-            timings,
+        Ok(Pass {
+            image: DeviceImage {
+                outputs: out,
+                width: params.width,
+                height: params.height,
+                timings,
+            },
             sub_triangles,
             large_triangles,
             visibility,
             clip: clip_out,
+        })
+    }
+}
+
+/// One pass of the z-buffer: the image still in its output buffers, and what
+/// [`Rendered`] reports besides.
+struct Pass<'c> {
+    image: DeviceImage<'c>,
+    sub_triangles: u32,
+    large_triangles: u32,
+    visibility: Option<Vec<u64>>,
+    clip: Option<Vec<[f32; 4]>>,
+}
+
+impl Pass<'_> {
+    /// Reads the image back.
+    fn read(self) -> Result<Rendered> {
+        Ok(Rendered {
+            framebuffer: self.image.read()?,
+            timings: self.image.timings,
+            sub_triangles: self.sub_triangles,
+            large_triangles: self.large_triangles,
+            visibility: self.visibility,
+            clip: self.clip,
         })
     }
 }
