@@ -450,12 +450,6 @@ impl<'c> Presenter<'c> {
         }
     }
 
-    /// The swapchain's format (`UNDEFINED` before the first non-empty swapchain).
-    #[must_use]
-    pub fn format(&self) -> vk::Format {
-        self.format
-    }
-
     /// The swapchain's size in pixels (zero before the window first had an area; while it has
     /// none, the size of the swapchain kept meanwhile).
     #[must_use]
