@@ -1,6 +1,9 @@
 //! The framebuffer every renderer produces (DESIGN §1, §7): colour, view-space depth, world
 //! normal, object id and primitive id per pixel, row 0 on top.
 
+/// Host bytes of one framebuffer pixel: colour (16), depth (4), normal (12), id (4), prim (4).
+pub const BYTES_PER_PIXEL: u64 = 40;
+
 /// Renderer output, `width * height` pixels in row-major order, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Framebuffer {

@@ -15,6 +15,7 @@ pub mod framebuffer;
 pub mod gpu_scene;
 pub mod image;
 pub mod line_drawing;
+pub mod memory;
 pub mod mesh;
 pub mod orbit;
 pub mod place;

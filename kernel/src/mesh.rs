@@ -36,6 +36,8 @@ use std::f64::consts::{PI, TAU};
 
 use glam::{DMat3, DMat4, DVec2, DVec3, Vec2, Vec3};
 
+use crate::memory::{self, MemoryError};
+
 /// Most vertices a primitive constructor builds; larger divisions are rejected (about 0.5 GiB
 /// of vertex and index data at this size).
 pub const MAX_PRIMITIVE_VERTICES: u128 = 1 << 24;
@@ -87,6 +89,9 @@ pub enum MeshError {
         /// The limit.
         limit: u128,
     },
+    /// The mesh would not fit the host memory budget.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
     /// A per-vertex or per-triangle attribute has the wrong number of entries.
     #[error("{attribute} has {found} entries, expected {expected} (one per {per})")]
     AttributeCount {
@@ -397,7 +402,7 @@ pub fn subdivided_cube(
     check_points("cube NPZ", npz, 2)?;
     check_fits_f32("cube width", center, width)?;
     let [x, y, z] = [npx, npy, npz].map(u128::from);
-    check_budget(2 * (x * y + y * z + z * x))?;
+    check_budget("subdivided cube", 2 * (x * y + y * z + z * x))?;
     Ok(cube_grid(center, width, [npx, npy, npz]))
 }
 
@@ -469,7 +474,10 @@ pub fn sphere(center: DVec3, radius: f64, npv: u32, nph: u32) -> Result<Mesh, Me
     check_points("sphere NPV", npv, 3)?;
     check_points("sphere NPH", nph, 3)?;
     check_fits_f32("sphere radius", center, radius)?;
-    check_budget(u128::from(npv - 2) * (u128::from(nph) + 1) + 2 * u128::from(nph))?;
+    check_budget(
+        "sphere",
+        u128::from(npv - 2) * (u128::from(nph) + 1) + 2 * u128::from(nph),
+    )?;
     let bands = f64::from(npv - 1);
     let mut b = Builder::default();
     let pole = |b: &mut Builder, y: f64, v: f64| {
@@ -523,7 +531,10 @@ pub fn cylinder(
     check_points("cylinder NPV", npv, 2)?;
     check_points("cylinder NPH", nph, 3)?;
     check_fits_f32("cylinder size", center, radius.max(height))?;
-    check_budget((u128::from(npv) + 2) * (u128::from(nph) + 1) + 2 * u128::from(nph))?;
+    check_budget(
+        "cylinder",
+        (u128::from(npv) + 2) * (u128::from(nph) + 1) + 2 * u128::from(nph),
+    )?;
     let level = |i: u32| -height / 2.0 + height * (f64::from(i) / f64::from(npv - 1));
     let rim = |j: u32, i: u32| center + DVec3::new(0.0, level(i), 0.0) + radius * around(j, nph);
     let mut b = Builder::default();
@@ -575,7 +586,10 @@ pub fn cone(
     check_points("cone NPV", npv, 2)?;
     check_points("cone NPH", nph, 3)?;
     check_fits_f32("cone size", center, radius.max(height))?;
-    check_budget(u128::from(npv) * (u128::from(nph) + 1) + 2 * u128::from(nph))?;
+    check_budget(
+        "cone",
+        u128::from(npv) * (u128::from(nph) + 1) + 2 * u128::from(nph),
+    )?;
     let t = |i: u32| f64::from(i) / f64::from(npv - 1);
     let point = |i: u32, d: DVec3| {
         center + DVec3::new(0.0, height * (t(i) - 0.5), 0.0) + radius * (1.0 - t(i)) * d
@@ -651,7 +665,10 @@ pub fn torus(
         (outer_radius - inner_radius) / 2.0,
     );
     check_fits_f32("torus outer radius", center, outer_radius)?;
-    check_budget((u128::from(n_major) + 1) * (u128::from(n_minor) + 1))?;
+    check_budget(
+        "torus",
+        (u128::from(n_major) + 1) * (u128::from(n_minor) + 1),
+    )?;
     let mut b = Builder::default();
     let mut lower = None;
     for k in 0..=n_minor {
@@ -743,15 +760,33 @@ fn check_fits_f32(what: &'static str, c: DVec3, extent: f64) -> Result<(), MeshE
     }
 }
 
-fn check_budget(count: u128) -> Result<(), MeshError> {
-    if count <= MAX_PRIMITIVE_VERTICES {
-        Ok(())
-    } else {
-        Err(MeshError::TooManyVertices {
+/// Refuses a primitive `what` of `count` vertices over [`MAX_PRIMITIVE_VERTICES`] or over the
+/// host memory budget ([`check_mesh_memory`]).
+fn check_budget(what: &'static str, count: u128) -> Result<(), MeshError> {
+    if count > MAX_PRIMITIVE_VERTICES {
+        return Err(MeshError::TooManyVertices {
             count,
             limit: MAX_PRIMITIVE_VERTICES,
-        })
+        });
     }
+    Ok(check_mesh_memory(what, count)?)
+}
+
+/// Host bytes of a mesh per vertex, as [`check_mesh_memory`] estimates it: the vertex's
+/// position, normal and uv (32 bytes) and two triangles with their materials (2 x 16 bytes:
+/// a grid has two triangles per vertex, every other mesh here fewer).
+pub const MESH_BYTES_PER_VERTEX: u128 = 64;
+
+/// Refuses a mesh `what` (`"sphere"`, `"heightfield"`) of `vertices` vertices whose
+/// [`MESH_BYTES_PER_VERTEX`] estimate exceeds the host memory budget ([`crate::memory`]).
+///
+/// # Errors
+/// [`MemoryError`] naming the mesh, its vertices and the bytes needed.
+pub fn check_mesh_memory(what: &str, vertices: u128) -> Result<(), MemoryError> {
+    memory::check(
+        || format!("a {what} mesh of {vertices} vertices"),
+        vertices * MESH_BYTES_PER_VERTEX,
+    )
 }
 
 /// One vertex in `f64` before rounding.

@@ -171,6 +171,9 @@ pub enum Error {
     /// (65).
     #[error("line drawing: {0}")]
     Lines(#[from] imsynth_kernel::line_drawing::LineDrawingError),
+    /// A request over the host memory budget (`imsynth_kernel::memory`, 65).
+    #[error(transparent)]
+    Memory(#[from] imsynth_kernel::memory::MemoryError),
     /// A bug: a panic caught at the top level, or a broken invariant.
     #[error("internal error: {0}")]
     Internal(String),

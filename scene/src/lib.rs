@@ -17,6 +17,7 @@ pub mod error;
 pub mod format;
 pub mod io;
 pub mod line_drawing;
+pub mod memory;
 pub mod reference;
 pub mod render;
 pub mod view;

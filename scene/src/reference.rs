@@ -229,7 +229,7 @@ fn resolve(dir: &Path, file: &Path, i: usize, e: IndexEntry) -> Result<Reference
 /// a tolerance over the cap).
 pub fn load_index(dir: &Path) -> Result<Vec<ReferenceScene>, Error> {
     let file = dir.join(INDEX_FILE);
-    let text = std::fs::read_to_string(&file).map_err(FileError::on("read", &file))?;
+    let text = crate::format::read_text(&file, "read")?;
     let index: IndexFile = toml::from_str(&text).map_err(|e| SceneFileError {
         file: file.clone(),
         position: e.span().map(|s| line_column(&text, s.start)),

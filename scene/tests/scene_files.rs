@@ -403,7 +403,7 @@ fn deeply_nested_or_endless_input_is_an_error_not_a_crash() {
     let e = load_scene(Path::new("/dev/zero"), &Overrides::default())
         .unwrap_err()
         .to_string();
-    assert!(e.contains("larger than"), "{e}");
+    assert!(e.contains("not a regular file (a device)"), "{e}");
 }
 
 /// A random mutation of `text`: replace, insert or delete a few bytes.

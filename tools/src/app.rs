@@ -19,11 +19,14 @@ use imsynth_scene::Error;
 use crate::cli::{Cli, Command};
 use crate::exit::{exit_status, ExitStatus};
 
-/// Runs a parsed command line; the status is 0, or 1 for a failed comparison.
+/// Runs a parsed command line under the host memory budget (`IMSYNTH_MEMORY_BUDGET`, else the
+/// available memory: `imsynth_scene::memory`); the status is 0, or 1 for a failed comparison.
 ///
 /// # Errors
-/// Whatever the command fails with; [`exit_status`] gives the exit code.
+/// Whatever the command fails with, or a bad `IMSYNTH_MEMORY_BUDGET` (2); [`exit_status`]
+/// gives the exit code.
 pub fn run(cli: &Cli) -> Result<ExitStatus, Error> {
+    imsynth_scene::memory::apply_budget_from_environment()?;
     match &cli.command {
         Command::Render(args) => crate::commands::render::render(args).map(|()| ExitStatus::Ok),
         Command::Devices => crate::commands::devices::devices().map(|()| ExitStatus::Ok),

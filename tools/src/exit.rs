@@ -49,9 +49,11 @@ pub fn exit_status(error: &Error) -> ExitStatus {
     match error {
         Error::Request(_) => ExitStatus::Usage,
         Error::File(_) => ExitStatus::Io,
-        Error::Scene(_) | Error::Render(_) | Error::Deform { .. } | Error::Lines(_) => {
-            ExitStatus::DataError
-        }
+        Error::Scene(_)
+        | Error::Render(_)
+        | Error::Deform { .. }
+        | Error::Lines(_)
+        | Error::Memory(_) => ExitStatus::DataError,
         Error::Image(e) => match e {
             ImageIoError::File(_) => ExitStatus::Io,
             ImageIoError::Invalid { .. } => ExitStatus::DataError,

@@ -82,10 +82,11 @@ impl<P: ControlPoint> BSplineCurve<P> {
     ///
     /// # Errors
     /// [`CurveError::NoControlPoints`], [`CurveError::NonFiniteControlPoint`],
-    /// [`CurveError::InvalidOrder`] if `order` is 0.
+    /// [`CurveError::InvalidOrder`] if `order` is 0 or more than `m` (a span would repeat a
+    /// point; checked before the polygon is wrapped, so a huge order is not allocated).
     pub fn periodic(points: &[P], order: usize) -> Result<Self, CurveError> {
         check_control_points(points)?;
-        if order == 0 {
+        if order == 0 || order > points.len() {
             return Err(CurveError::InvalidOrder {
                 order,
                 control_points: points.len(),

@@ -63,6 +63,21 @@ fn ratio(num: f64, den: f64) -> f64 {
     }
 }
 
+/// Requires at least one control point and `1 <= order <= control_points`, before any knot
+/// is generated (so a huge order is refused, not allocated: issue 11 item 4).
+fn check_order(order: usize, control_points: usize) -> Result<(), CurveError> {
+    if control_points == 0 {
+        return Err(CurveError::NoControlPoints);
+    }
+    if order == 0 || order > control_points {
+        return Err(CurveError::InvalidOrder {
+            order,
+            control_points,
+        });
+    }
+    Ok(())
+}
+
 impl KnotVector {
     /// A non-uniform knot vector, validated: `knots.len()` must be `control_points + order`,
     /// every knot finite, the sequence non-decreasing, no value repeated more than `order`
@@ -84,6 +99,7 @@ impl KnotVector {
     /// # Errors
     /// [`CurveError::NoControlPoints`], [`CurveError::InvalidOrder`].
     pub fn uniform(order: usize, control_points: usize) -> Result<Self, CurveError> {
+        check_order(order, control_points)?;
         Self::new(
             (0..control_points + order).map(|j| j as f64).collect(),
             order,
@@ -100,6 +116,7 @@ impl KnotVector {
     /// # Errors
     /// [`CurveError::NoControlPoints`], [`CurveError::InvalidOrder`].
     pub fn open_uniform(order: usize, control_points: usize) -> Result<Self, CurveError> {
+        check_order(order, control_points)?;
         let n = control_points.saturating_sub(1);
         let knots = (0..control_points + order)
             .map(|j| {
@@ -137,15 +154,8 @@ impl KnotVector {
         control_points: usize,
         check_multiplicity: bool,
     ) -> Result<Self, CurveError> {
-        if control_points == 0 {
-            return Err(CurveError::NoControlPoints);
-        }
-        if order == 0 || order > control_points {
-            return Err(CurveError::InvalidOrder {
-                order,
-                control_points,
-            });
-        }
+        check_order(order, control_points)?;
+        // No overflow: order <= control_points, and a slice holds fewer than usize::MAX / 2.
         let expected = control_points + order;
         if knots.len() != expected {
             return Err(CurveError::KnotCount {

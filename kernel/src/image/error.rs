@@ -4,6 +4,9 @@
 /// What is wrong with an image, an operation or its parameters.
 #[derive(Clone, Debug, PartialEq, thiserror::Error)]
 pub enum ImageError {
+    /// An image that would not fit the host memory budget.
+    #[error(transparent)]
+    Memory(#[from] crate::memory::MemoryError),
     /// Width, height or channel count do not describe the data given.
     #[error(
         "image of {width}x{height} with {channels} channels needs {needed} samples, got {got}"

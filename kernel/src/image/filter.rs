@@ -26,17 +26,23 @@
 use super::error::{ImageError, Result};
 use super::types::{saturate_u8, Border, Image, ImageF32, ImageU8, Sample};
 
-/// Checks an odd kernel size `>= 1` (`>= min`).
+/// Largest kernel, block or structuring-element size of any image operation: the taps are
+/// allocated and a 2D element visits `size^2` pixels per pixel, so an unbounded size would
+/// exhaust memory or time (issue 11 item 4).
+pub const MAX_KSIZE: u32 = 1023;
+
+/// Checks an odd kernel size in `min..=MAX_KSIZE`.
 ///
 /// # Errors
-/// [`ImageError::BadParam`] naming `op` and `param` for an even, zero or too small size.
+/// [`ImageError::BadParam`] naming `op` and `param` for an even, zero, too small or too large
+/// size.
 pub fn check_ksize(op: &'static str, param: &'static str, ksize: u32, min: u32) -> Result<()> {
-    if ksize < min || ksize % 2 == 0 {
+    if ksize < min || ksize % 2 == 0 || ksize > MAX_KSIZE {
         return Err(ImageError::BadParam {
             op,
             param,
             value: ksize.to_string(),
-            reason: format!("must be odd and at least {min}"),
+            reason: format!("must be odd, at least {min} and at most {MAX_KSIZE}"),
         });
     }
     Ok(())
@@ -159,6 +165,18 @@ impl Gaussian {
         }
         if self.ksize != 0 {
             check_ksize("gaussian", "ksize", self.ksize, 1)?;
+        } else if self.size(false) > MAX_KSIZE {
+            // OpenCV's rule gives at most `8 sigma + 1` taps (f32; 8-bit: `6 sigma + 1`).
+            return Err(ImageError::BadParam {
+                op: "gaussian",
+                param: "sigma",
+                value: self.sigma.to_string(),
+                reason: format!(
+                    "with ksize=0 gives {} taps, over {MAX_KSIZE}: at most {} (or give ksize)",
+                    self.size(false),
+                    f64::from(MAX_KSIZE - 1) / 8.0
+                ),
+            });
         }
         Ok(())
     }

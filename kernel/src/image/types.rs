@@ -103,10 +103,12 @@ impl<T: Sample> Image<T> {
         }
     }
 
-    /// An image with every sample `value`.
+    /// An image with every sample `value`: the one constructor that allocates a new image, so
+    /// every operation's output is checked here against the host memory budget
+    /// ([`crate::memory`]) before its samples are allocated.
     ///
     /// # Errors
-    /// Channels outside 1..=4 or a size past `usize`.
+    /// Channels outside 1..=4, a size past `usize`, or [`ImageError::Memory`].
     pub fn filled(width: u32, height: u32, channels: u32, value: T) -> Result<Self> {
         let n = sample_count(width, height, channels).ok_or_else(|| ImageError::DataSize {
             width,
@@ -115,6 +117,10 @@ impl<T: Sample> Image<T> {
             needed: "more than usize::MAX".into(),
             got: 0,
         })?;
+        crate::memory::check(
+            || format!("a {width}x{height} image of {channels} channels"),
+            crate::memory::bytes_of::<T>(n as u128),
+        )?;
         Self::new(width, height, channels, vec![value; n])
     }
 

@@ -28,6 +28,8 @@ pub fn bspline_surface_mesh(
     divisions_u: u32,
     divisions_v: u32,
 ) -> Result<Mesh, SurfaceError> {
+    // The grid first: the knot vectors are as long as the counts, which the points bound.
+    super::tensor::check_grid(&points, count_u, count_v)?;
     let knots_u = KnotVector::from_kind(kind_u, order_u, count_u)?;
     let knots_v = KnotVector::from_kind(kind_v, order_v, count_v)?;
     tessellate(

@@ -49,7 +49,7 @@ pub use build::{
 };
 pub use revolution::{Axis, RevolutionSurface};
 pub use simple::{BilinearSurface, RuledSurface};
-pub use sweep::{ConicalSweep, RotationalSweep, TranslationalSweep};
+pub use sweep::{ConicalSweep, RotationalSweep, TranslationalSweep, MAX_CAP_SAMPLES};
 pub use tensor::{BSplineSurface, BezierSurface};
 
 /// Most vertices [`tessellate`] builds (64 Mi); larger divisions are refused.
@@ -115,6 +115,16 @@ pub enum SurfaceError {
         /// The value given.
         value: u32,
     },
+    /// A number of divisions is too large.
+    #[error("{what} must be at most {maximum}, got {value}")]
+    TooManyDivisions {
+        /// Which parameter.
+        what: &'static str,
+        /// Largest accepted value.
+        maximum: u32,
+        /// The value given.
+        value: u32,
+    },
     /// A tessellation would have too many vertices.
     #[error("{count} vertices exceed the limit of {limit}")]
     TooManyVertices {
@@ -123,6 +133,9 @@ pub enum SurfaceError {
         /// The limit.
         limit: u64,
     },
+    /// The tessellation would not fit the host memory budget.
+    #[error(transparent)]
+    Memory(#[from] crate::memory::MemoryError),
     /// The curve of a sweep is not closed.
     #[error("the swept curve is not closed: its ends are {gap} apart")]
     NotClosed {
@@ -280,6 +293,7 @@ fn grid_vertex_count(divisions_s: u32, divisions_t: u32) -> Result<usize, Surfac
             limit: MAX_TESSELLATION_VERTICES,
         });
     }
+    crate::mesh::check_mesh_memory("surface", count)?;
     // Fits: below 2^26.
     Ok(count as usize)
 }

@@ -17,6 +17,10 @@ use super::{tessellate, ParameterDomain, ParametricSurface, SurfaceError, Surfac
 use crate::curve::{lerp_index, BSplineCurve2};
 use crate::mesh::Mesh;
 
+/// Most samples around a sweep solid (`divisions_s`): its caps are triangulated by ear
+/// clipping, quadratic in the samples, so this bounds the time (about 0.1 s here).
+pub const MAX_CAP_SAMPLES: u32 = 4096;
+
 /// Samples used to decide the orientation of a swept curve.
 const AREA_SAMPLES: usize = 512;
 
@@ -172,6 +176,13 @@ fn solid_mesh(
         return Err(SurfaceError::TooFewDivisions {
             what: "divisions_s",
             minimum: 3,
+            value: divisions_s,
+        });
+    }
+    if divisions_s > MAX_CAP_SAMPLES {
+        return Err(SurfaceError::TooManyDivisions {
+            what: "divisions_s",
+            maximum: MAX_CAP_SAMPLES,
             value: divisions_s,
         });
     }

@@ -6,7 +6,11 @@ use super::{ParameterDomain, ParametricSurface, SurfaceError, SurfacePoint};
 use crate::curve::{bernstein_basis, KnotVector};
 
 /// Checks a control grid: `count_s * count_t` finite points, both counts at least 1.
-fn check_grid(points: &[DVec3], count_s: usize, count_t: usize) -> Result<(), SurfaceError> {
+pub(super) fn check_grid(
+    points: &[DVec3],
+    count_s: usize,
+    count_t: usize,
+) -> Result<(), SurfaceError> {
     let expected = count_s.saturating_mul(count_t);
     if count_s == 0 || count_t == 0 || points.len() != expected {
         return Err(SurfaceError::ControlGrid {

@@ -87,6 +87,11 @@ pub fn fractal_heightfield(
     positive("terrain depth", size.y)?;
     let n = 1usize << levels;
     let side = n + 1;
+    // At most (2^13 + 1)^2 samples (MAX_LEVELS): no overflow.
+    crate::memory::check(
+        || format!("a terrain height field of {side}x{side} samples"),
+        crate::memory::bytes_of::<f64>((side * side) as u128),
+    )?;
     let mut h = vec![0.0; side * side];
     let mut rng = SplitMix64::new(seed);
     for (i, j) in [(0, 0), (n, 0), (0, n), (n, n)] {

@@ -19,7 +19,9 @@ mod tin;
 
 use glam::{DVec2, DVec3, Vec2, Vec3};
 
-use crate::mesh::Mesh;
+use crate::memory::MemoryError;
+use crate::mesh::{check_mesh_memory, Mesh};
+use crate::surface::MAX_TESSELLATION_VERTICES;
 
 pub use fractal::{fractal_heightfield, fractal_mountain, Subdivision, MAX_LEVELS};
 pub use rng::SplitMix64;
@@ -54,6 +56,9 @@ pub enum TerrainError {
         /// The value given.
         value: usize,
     },
+    /// The terrain would not fit the host memory budget.
+    #[error(transparent)]
+    Memory(#[from] MemoryError),
     /// The heights do not fill the grid.
     #[error("a {columns} x {rows} grid needs {expected} heights, got {found}")]
     HeightCount {
@@ -221,17 +226,12 @@ impl HeightField {
     /// differences (one-sided at the border).
     ///
     /// # Errors
-    /// [`TerrainError::InvalidCount`] if the grid has more than `2^32` vertices.
+    /// [`TerrainError::InvalidCount`] if the grid has more vertices than a surface
+    /// tessellation may ([`MAX_TESSELLATION_VERTICES`]: `2^26`, so levels up to 12 of
+    /// [`fractal_heightfield`]), [`TerrainError::Memory`] over the host memory budget.
     pub fn to_mesh(&self) -> Result<Mesh, TerrainError> {
         let (c, r) = (self.columns, self.rows);
-        if c * r > u32::MAX as usize {
-            return Err(TerrainError::InvalidCount {
-                what: "mesh vertices",
-                minimum: 4,
-                maximum: u32::MAX as usize,
-                value: c * r,
-            });
-        }
+        check_grid_mesh(c, r)?;
         let h = |i: usize, j: usize| self.heights[j * c + i];
         let slope = |lo: f64, hi: f64, steps: usize, cell: f64| (hi - lo) / (steps as f64 * cell);
         let mut mesh = Mesh::default();
@@ -269,6 +269,21 @@ impl HeightField {
     }
 }
 
+/// Refuses the full-grid mesh of `columns x rows` samples over [`MAX_TESSELLATION_VERTICES`]
+/// or the host memory budget, before anything is allocated.
+fn check_grid_mesh(columns: usize, rows: usize) -> Result<(), TerrainError> {
+    let count = columns as u128 * rows as u128;
+    if count > u128::from(MAX_TESSELLATION_VERTICES) {
+        return Err(TerrainError::InvalidCount {
+            what: "heightfield mesh vertices",
+            minimum: 4,
+            maximum: MAX_TESSELLATION_VERTICES as usize,
+            value: usize::try_from(count).unwrap_or(usize::MAX),
+        });
+    }
+    Ok(check_mesh_memory("heightfield", count)?)
+}
+
 /// A mesh from grid-indexed vertices and triangles counter-clockwise in the `(i, j)` plane
 /// (which is clockwise seen from `+y`, so each is reversed); normals by
 /// [`Mesh::compute_vertex_normals`].
@@ -292,4 +307,26 @@ fn grid_triangles_to_mesh(
     };
     mesh.compute_vertex_normals();
     mesh
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn heightfield_levels_13_is_over_the_tessellation_limit() {
+        // 2^13 + 1 = 8193 samples a side: 67,125,249 vertices > 2^26 (issue 11 item 5). The
+        // check needs the sizes only, so no 512 MiB of heights are allocated here.
+        let e = check_grid_mesh(8193, 8193).unwrap_err();
+        assert_eq!(
+            e,
+            TerrainError::InvalidCount {
+                what: "heightfield mesh vertices",
+                minimum: 4,
+                maximum: 1 << 26,
+                value: 67_125_249,
+            }
+        );
+        assert_eq!(check_grid_mesh(4097, 4097), Ok(()));
+    }
 }

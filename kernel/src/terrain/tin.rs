@@ -8,7 +8,7 @@ use spade::handles::{FixedFaceHandle, FixedVertexHandle, InnerTag};
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use super::{grid_triangles_to_mesh, HeightField, TerrainError};
-use crate::mesh::Mesh;
+use crate::mesh::{check_mesh_memory, Mesh};
 
 /// A triangulated irregular network on a height field's grid: a subset of the grid samples
 /// and their Delaunay triangulation in the world's `(x, z)` plane (sample `(i, j)` at
@@ -304,6 +304,9 @@ pub fn greedy_tin(
             value: max_vertices,
         });
     }
+    // The mesh has at most this many vertices (the triangulation's own records are of the
+    // same order).
+    check_mesh_memory("terrain", max_vertices.min(samples) as u128)?;
     let mut tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
     let mut grid: Vec<[u32; 2]> = Vec::new();
     // Grid sizes are at most MAX_GRID_SAMPLES / 2 (HeightField::new), so they fit u32.

@@ -19,7 +19,6 @@ mod materials;
 mod modelling;
 mod objects;
 
-use std::io::Read;
 use std::path::Path;
 
 use glam::{DVec3, Vec3};
@@ -40,7 +39,8 @@ use file::SceneFile;
 use locate::{FieldPath, SpanTree};
 
 use crate::animate::Animation;
-use crate::error::{Error, FileError, SceneFileError};
+use crate::error::{Error, SceneFileError};
+use crate::io::input::{read_input, InputKind};
 
 /// The built-in default scene (scenes/default.toml): the lab's primitives on a ground
 /// box, all three shading modes, ambient, directional, point and spot lights, a perspective
@@ -56,10 +56,6 @@ pub const DEFAULT_HEIGHT: u32 = 480;
 pub const DEFAULT_BACKGROUND: [f32; 4] = [0.0, 0.0, 0.0, 1.0];
 /// Ambient intensity Ia when `ambient` is not given.
 pub const DEFAULT_AMBIENT: [f64; 3] = [0.1, 0.1, 0.1];
-
-/// Largest scene file read (64 MiB): a scene is text, and this keeps a wrong path (a device,
-/// a huge binary) from exhausting memory.
-pub const MAX_SCENE_FILE_BYTES: u64 = 64 << 20;
 
 /// Every object kind with its fields, one line each (`sphere: center, radius, npv, nph`;
 /// required fields marked `(required)`), for `imsynth mesh --help`.
@@ -128,22 +124,15 @@ pub fn load_scene(path: &Path, overrides: &Overrides) -> Result<LoadedScene, Err
     Ok(parse_scene(&text, path, base_dir, overrides)?)
 }
 
-/// The UTF-8 text of `path`, at most [`MAX_SCENE_FILE_BYTES`]; `action` names the read in
-/// errors.
-fn read_text(path: &Path, action: &'static str) -> Result<String, Error> {
-    let mut bytes = Vec::new();
-    std::fs::File::open(path)
-        .and_then(|f| f.take(MAX_SCENE_FILE_BYTES + 1).read_to_end(&mut bytes))
-        .map_err(FileError::on(action, path))?;
-    if bytes.len() as u64 > MAX_SCENE_FILE_BYTES {
-        return Err(SceneFileError {
-            file: path.to_path_buf(),
-            position: None,
-            field: String::new(),
-            message: format!("the file is larger than {MAX_SCENE_FILE_BYTES} bytes"),
-        }
-        .into());
-    }
+/// The UTF-8 text of the text input `path` ([`read_input`]: a regular file of at most
+/// [`MAX_TEXT_FILE_BYTES`](crate::io::input::MAX_TEXT_FILE_BYTES)).
+/// `action` names the read in errors.
+///
+/// # Errors
+/// As [`read_input`], or [`Error::Scene`] (with the line and column) for text that is not
+/// UTF-8.
+pub fn read_text(path: &Path, action: &'static str) -> Result<String, Error> {
+    let bytes = read_input(path, InputKind::Text, action)?;
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let valid_up_to = e.utf8_error().valid_up_to();

@@ -33,8 +33,9 @@ use exr::prelude::SmallVec;
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
-use crate::error::{FileError, ImageIoError};
+use crate::error::ImageIoError;
 use crate::io::atomic_write::write_bytes_atomically;
+use crate::io::input::{read_input, InputKind};
 
 /// Header attribute naming the device that rendered the image.
 pub const ATTR_DEVICE: &str = "imsynth.device";
@@ -244,9 +245,11 @@ fn sort_header_attributes(bytes: &mut [u8]) -> Result<(), String> {
 /// Reads an imsynth EXR file (see [`decode_exr`]).
 ///
 /// # Errors
-/// [`ImageIoError::File`] when the file cannot be read, else as [`decode_exr`].
+/// [`ImageIoError::File`] when the file cannot be read or is not a regular file,
+/// [`ImageIoError::Invalid`] over
+/// [`MAX_IMAGE_FILE_BYTES`](crate::io::input::MAX_IMAGE_FILE_BYTES), else as [`decode_exr`].
 pub fn read_exr(path: &Path) -> Result<ExrImage, ImageIoError> {
-    let bytes = std::fs::read(path).map_err(FileError::on("read", path))?;
+    let bytes = read_input(path, InputKind::Image, "read")?;
     decode_exr(&bytes, path)
 }
 
@@ -421,17 +424,31 @@ fn decode_checked(bytes: &[u8], width: u32, height: u32) -> Result<ExrImage, Str
 /// [`ImageIoError::Invalid`] when the bytes are not an EXR, are truncated or corrupt, or are an
 /// EXR without exactly imsynth's channels (names and types as in the module docs).
 pub fn decode_exr(bytes: &[u8], path: &Path) -> Result<ExrImage, ImageIoError> {
-    let decoded = catch_unwind(AssertUnwindSafe(|| {
-        let (width, height) = check_header(bytes)?;
-        decode_checked(bytes, width, height)
-    }));
-    let reason = match decoded {
-        Ok(Ok(image)) => return Ok(image),
-        Ok(Err(reason)) => reason,
-        Err(_) => "corrupt data (the EXR decoder panicked)".to_string(),
-    };
-    Err(ImageIoError::Invalid {
+    let invalid = |reason: String| ImageIoError::Invalid {
         path: path.to_path_buf(),
-        reason: format!("not a readable imsynth EXR: {reason}"),
-    })
+        reason,
+    };
+    /// The decoder's verdict: its reason, or a caught panic (the exr crate can panic on
+    /// corrupt input), as "not a readable imsynth EXR".
+    fn unreadable<T>(decoded: std::thread::Result<Result<T, String>>) -> Result<T, String> {
+        match decoded {
+            Ok(Ok(value)) => Ok(value),
+            Ok(Err(reason)) => Err(format!("not a readable imsynth EXR: {reason}")),
+            Err(_) => {
+                Err("not a readable imsynth EXR: corrupt data (the EXR decoder panicked)".into())
+            }
+        }
+    }
+    let (width, height) = unreadable(catch_unwind(|| check_header(bytes))).map_err(invalid)?;
+    // The decoded channels and the framebuffer made of them: ten 4-byte samples a pixel each.
+    let pixels = u128::from(width) * u128::from(height);
+    imsynth_kernel::memory::check(
+        || format!("decoding its {width}x{height} pixels"),
+        pixels * 80,
+    )
+    .map_err(|e| invalid(e.to_string()))?;
+    unreadable(catch_unwind(AssertUnwindSafe(|| {
+        decode_checked(bytes, width, height)
+    })))
+    .map_err(invalid)
 }

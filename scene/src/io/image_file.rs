@@ -28,6 +28,7 @@ use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
 use crate::io::atomic_write::{write_atomically, write_bytes_atomically};
+use crate::io::input::{read_input, InputKind};
 use crate::io::png::decode_image;
 
 fn invalid(path: &Path, reason: impl Into<String>) -> ImageIoError {
@@ -46,11 +47,12 @@ fn is_exr(path: &Path) -> bool {
 /// `channels` names the EXR channels to read (ignored for PNG, which has none to name).
 ///
 /// # Errors
-/// [`ImageIoError::File`] when the file cannot be read, [`ImageIoError::Invalid`] when it is
-/// not a decodable image, an unsupported PNG kind, a missing EXR channel, or over
+/// [`ImageIoError::File`] when the file cannot be read or is not a regular file,
+/// [`ImageIoError::Invalid`] over the image file cap ([`crate::io::input`]) or when it is not a
+/// decodable image, an unsupported PNG kind, a missing EXR channel, or over
 /// `MAX_IMAGE_SIDE`.
 pub fn read_image(path: &Path, channels: Option<&[String]>) -> Result<AnyImage, ImageIoError> {
-    let bytes = std::fs::read(path).map_err(FileError::on("read", path))?;
+    let bytes = read_input(path, InputKind::Image, "read")?;
     if is_exr(path) {
         read_exr_channels(&bytes, path, channels)
     } else {

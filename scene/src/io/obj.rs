@@ -36,8 +36,9 @@ use std::path::Path;
 use glam::{Vec2, Vec3};
 use imsynth_kernel::mesh::Mesh;
 
-use crate::error::{FileError, ObjError};
+use crate::error::ObjError;
 use crate::io::atomic_write::write_bytes_atomically;
+use crate::io::input::{read_input, InputKind};
 
 /// A mesh read from an OBJ file, with what was changed on the way.
 #[derive(Clone, Debug, PartialEq)]
@@ -60,16 +61,18 @@ pub struct ObjImport {
 /// not UTF-8 are replaced by U+FFFD (with a warning); UTF-16 files are refused.
 ///
 /// # Errors
-/// [`ObjError::Io`] if it cannot be read, otherwise as [`parse_obj`].
+/// [`ObjError::Io`] if it cannot be read or is not a regular file, [`ObjError::InvalidData`]
+/// over [`MAX_MESH_FILE_BYTES`](crate::io::input::MAX_MESH_FILE_BYTES), otherwise as
+/// [`parse_obj`].
 pub fn load_obj(path: &Path) -> Result<ObjImport, ObjError> {
-    let bytes = std::fs::read(path).map_err(FileError::on("read", path))?;
+    let bytes = read_input(path, InputKind::Mesh, "read")?;
     parse_obj_bytes(&bytes, &path.display().to_string())
 }
 
 /// [`parse_obj`] on raw bytes. Text that is not UTF-8 (a Latin-1 name or comment, say) is
 /// read with the invalid bytes replaced by U+FFFD, with a warning naming the first such line;
 /// UTF-16 (recognised by its byte-order mark) is refused.
-fn parse_obj_bytes(bytes: &[u8], origin: &str) -> Result<ObjImport, ObjError> {
+pub fn parse_obj_bytes(bytes: &[u8], origin: &str) -> Result<ObjImport, ObjError> {
     if bytes.starts_with(&[0xfe, 0xff]) || bytes.starts_with(&[0xff, 0xfe]) {
         let what = "UTF-16 text is not supported (convert the file to UTF-8)".to_owned();
         return Err(invalid(origin, what, "byte 0".into()));

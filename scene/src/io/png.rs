@@ -5,18 +5,20 @@
 //! encode `c <= 0.0031308 ? 12.92 c : 1.055 c^(1/2.4) - 0.055`,
 //! decode `s <= 0.04045 ? s / 12.92 : ((s + 0.055) / 1.055)^2.4`. Alpha is linear in both.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, Seek};
+use std::io::{BufRead, Cursor, Seek};
 use std::path::Path;
 
 use image::codecs::png::PngEncoder;
-use image::{DynamicImage, ExtendedColorType, ImageEncoder, ImageError, ImageReader, Limits};
+use image::{
+    DynamicImage, ExtendedColorType, ImageDecoder, ImageEncoder, ImageError, ImageReader, Limits,
+};
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::scene::Texture;
 use imsynth_kernel::scene::MAX_IMAGE_SIDE;
 
 use crate::error::{FileError, ImageIoError};
 use crate::io::atomic_write::write_bytes_atomically;
+use crate::io::input::{read_input, InputKind};
 
 /// sRGB encoding of a linear value in [0, 1] (IEC 61966-2-1):
 /// `12.92 c` below 0.0031308, else `1.055 c^(1/2.4) - 0.055`.
@@ -69,11 +71,12 @@ fn alpha_to_8(alpha: f32) -> u8 {
 /// is the top row of the image (v = 0). 16-bit images are reduced to 8 bits first.
 ///
 /// # Errors
-/// [`ImageIoError::File`] when the file cannot be opened or read, [`ImageIoError::Invalid`] when
-/// it is not a decodable image or a side exceeds `MAX_IMAGE_SIDE`.
+/// [`ImageIoError::File`] when the file cannot be read or is not a regular file,
+/// [`ImageIoError::Invalid`] over the image file cap ([`crate::io::input`]), when it is not a
+/// decodable image or a side exceeds `MAX_IMAGE_SIDE`.
 pub fn load_texture(path: &Path) -> Result<Texture, ImageIoError> {
-    let file = File::open(path).map_err(FileError::on("open", path))?;
-    let image = decode_image(BufReader::new(file), path)?;
+    let bytes = read_input(path, InputKind::Image, "read")?;
+    let image = decode_image(Cursor::new(bytes), path)?;
     let rgba = image.to_rgba8();
     let lut: Vec<f32> = (0..=255u8)
         .map(|s| srgb_decode(f32::from(s) / 255.0))
@@ -152,12 +155,15 @@ pub fn encode_png(path: &Path, framebuffer: &Framebuffer) -> Result<Vec<u8>, Ima
 }
 
 /// Decodes an image (any format the `image` crate was built with: PNG here) from `reader`,
-/// refusing a side over `MAX_IMAGE_SIDE` before any pixel is allocated. The one image decoder of
+/// refusing a side over `MAX_IMAGE_SIDE`, or decoded samples plus a linear `f32` RGBA copy (16
+/// bytes a pixel: the largest conversion a caller makes, [`load_texture`]) over the host memory
+/// budget (`imsynth_kernel::memory`), before any pixel is allocated. The one image decoder of
 /// the project: textures, `imsynth image` and `imsynth dmc read` all read through it.
 ///
 /// # Errors
 /// [`ImageIoError::File`] when reading fails, [`ImageIoError::Invalid`] naming `path` for a
-/// truncated file ("truncated image") or anything the decoder refuses ("not a readable image").
+/// truncated file ("truncated image"), anything the decoder refuses ("not a readable image")
+/// or an image over the memory budget.
 pub fn decode_image<R: BufRead + Seek>(
     reader: R,
     path: &Path,
@@ -173,13 +179,22 @@ pub fn decode_image<R: BufRead + Seek>(
     limits.max_image_width = Some(MAX_IMAGE_SIDE);
     limits.max_image_height = Some(MAX_IMAGE_SIDE);
     reader.limits(limits);
-    reader.decode().map_err(|e| match e {
+    let decode_error = |e| match e {
         ImageError::IoError(source) if source.kind() == std::io::ErrorKind::UnexpectedEof => {
             invalid(format!("truncated image: {source}"))
         }
         ImageError::IoError(source) => FileError::on("read", path)(source).into(),
         other => invalid(format!("not a readable image: {other}")),
-    })
+    };
+    let decoder = reader.into_decoder().map_err(decode_error)?;
+    let (w, h) = decoder.dimensions();
+    let pixels = u128::from(w) * u128::from(h);
+    imsynth_kernel::memory::check(
+        || format!("decoding its {w}x{h} pixels"),
+        u128::from(decoder.total_bytes()) + pixels * 16,
+    )
+    .map_err(|e| invalid(e.to_string()))?;
+    DynamicImage::from_decoder(decoder).map_err(decode_error)
 }
 
 #[cfg(test)]

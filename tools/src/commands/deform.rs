@@ -16,7 +16,8 @@ use imsynth_scene::render::Backend;
 use crate::cli::DeformArgs;
 use crate::run::{check_validation, gpu_context, Progress};
 use imsynth_scene::format::load_spec;
-use imsynth_scene::io::obj::{load_obj, parse_obj};
+use imsynth_scene::io::input::{read_input, InputKind};
+use imsynth_scene::io::obj::{parse_obj, parse_obj_bytes};
 use imsynth_scene::io::obj_deform::deform_obj_text;
 use imsynth_scene::{Error, FileError, ObjError};
 
@@ -51,10 +52,10 @@ pub fn deform(args: &DeformArgs) -> Result<(), Error> {
     };
     let resolved = stack.at(time).map_err(named)?;
     progress.stage(format!("reading {}", args.input.display()));
-    // Read for its checks only: the output keeps the input's own structure, so the importer's
-    // notes (normals computed, uvs filled in) do not apply.
-    load_obj(&args.input)?;
-    let bytes = std::fs::read(&args.input).map_err(FileError::on("read", &args.input))?;
+    let bytes = read_input(&args.input, InputKind::Mesh, "read").map_err(ObjError::from)?;
+    // Parsed for its checks only: the output keeps the input's own structure, so the
+    // importer's notes (normals computed, uvs filled in) do not apply.
+    parse_obj_bytes(&bytes, &args.input.display().to_string())?;
     let text = String::from_utf8_lossy(&bytes);
     let ctx = match backend {
         Backend::Gpu => {

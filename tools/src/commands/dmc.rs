@@ -3,8 +3,7 @@
 //! (`IMAGE.json`), and the paper's reader (`kernel::dmc::read_with`, CPU front end) on a PNG.
 //! Every file is written whole or not at all.
 
-use std::fs::File;
-use std::io::{BufReader, Write};
+use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
 
 use image::codecs::png::PngEncoder;
@@ -14,6 +13,7 @@ use imsynth_kernel::dmc::{
     ReadOptions, Style,
 };
 use imsynth_scene::io::atomic_write::write_atomically;
+use imsynth_scene::io::input::{read_input, InputKind};
 use imsynth_scene::io::png::decode_image;
 use imsynth_scene::{Error, FileError, ImageIoError};
 
@@ -111,8 +111,8 @@ fn read_command(a: &DmcReadArgs) -> Result<(), Error> {
 
 /// Reads an image file as 8-bit grey (luma of a colour image).
 fn read_grey(path: &Path) -> Result<GreyImage, Error> {
-    let file = File::open(path).map_err(FileError::on("open", path))?;
-    let decoded = decode_image(BufReader::new(file), path)?;
+    let bytes = read_input(path, InputKind::Image, "read").map_err(ImageIoError::from)?;
+    let decoded = decode_image(Cursor::new(bytes), path)?;
     let grey = decoded.to_luma8();
     Ok(GreyImage {
         width: grey.width(),

@@ -6,7 +6,7 @@
 
 use std::time::Instant;
 
-use imsynth_kernel::image::{run_chain, Component, Op, SampleType};
+use imsynth_kernel::image::{run_chain, Component, ImageError, Op, SampleType};
 use imsynth_scene::io::image_file::{read_image, write_image};
 use imsynth_scene::render::Backend;
 use imsynth_scene::{Error, FileError};
@@ -15,6 +15,15 @@ use serde_json::json;
 
 use crate::cli::ImageArgs;
 use crate::run::{check_validation, gpu_context, Progress};
+
+/// A chain's error: an image over the host memory budget is too large a request (65); any other
+/// is a bad op or parameter (2).
+fn chain_error(e: ImageError) -> Error {
+    match e {
+        ImageError::Memory(m) => Error::Memory(m),
+        other => Error::Request(other.to_string()),
+    }
+}
 
 /// Device name printed for the CPU reference.
 pub const CPU_IMAGE_DEVICE: &str = "CPU reference (imsynth-kernel image)";
@@ -72,7 +81,7 @@ pub fn image(args: &ImageArgs) -> Result<(), Error> {
     let (output, threshold, components, timings, device) = match backend {
         Backend::Cpu => {
             progress.stage(format!("running on {CPU_IMAGE_DEVICE}"));
-            let out = run_chain(&ops, &input).map_err(|e| Error::Request(e.to_string()))?;
+            let out = run_chain(&ops, &input).map_err(chain_error)?;
             (
                 out.image,
                 out.threshold,
@@ -89,7 +98,7 @@ pub fn image(args: &ImageArgs) -> Result<(), Error> {
             let out = ImageGpu::new(&ctx)
                 .run_chain(&ops, &input)
                 .map_err(|e| match e {
-                    GpuImageError::Image(i) => Error::Request(i.to_string()),
+                    GpuImageError::Image(i) => chain_error(i),
                     GpuImageError::Vk(v) => Error::Vk(v),
                 })?;
             check_validation(&ctx, &progress)?;

@@ -16,6 +16,7 @@ use imsynth_scene::io::atomic_write::FileSet;
 use imsynth_scene::io::exr::{encode_exr, ExrMetadata};
 use imsynth_scene::io::png::encode_png;
 use imsynth_scene::line_drawing::LineRenderer;
+use imsynth_scene::memory::check_render_memory;
 use imsynth_scene::render::{Backend, Renderer, Renderers};
 use imsynth_scene::{Error, FileError};
 
@@ -137,6 +138,7 @@ pub fn render(args: &RenderArgs) -> Result<(), Error> {
         Some(text) => Some(parse_frames(text)?),
         None => None,
     };
+    check_render_memory(loaded.scene.width, loaded.scene.height, args.png)?;
     let range = frames.clone().unwrap_or(0..1);
     // Every frame is checked against the clock before Vulkan starts or a frame is rendered.
     loaded.animation.time(range.end - 1)?;

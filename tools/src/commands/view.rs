@@ -9,14 +9,14 @@ use std::time::Instant;
 
 use imsynth_kernel::framebuffer::Framebuffer;
 use imsynth_kernel::raytrace::TraceOptions;
-use imsynth_scene::format::{default_scene, load_scene, LoadedScene, Overrides};
+use imsynth_scene::format::{default_scene, load_scene, read_text, LoadedScene, Overrides};
 use imsynth_scene::io::atomic_write::write_bytes_atomically;
 use imsynth_scene::io::exr::{write_exr, ExrMetadata};
 use imsynth_scene::render::{Backend, Renderers};
 use imsynth_scene::view::channel::channel_rgba8;
 use imsynth_scene::view::script::{parse_script, Action, Event, FrameStep, Pick};
 use imsynth_scene::view::state::{Effect, ViewState};
-use imsynth_scene::{Error, FileError};
+use imsynth_scene::Error;
 use imsynth_vk::present::{surface_extensions, Picture, PresentMode, Presenter, Shown};
 use imsynth_vk::{Context, ContextOptions, DispatchTime, VkError};
 use serde::Serialize;
@@ -70,7 +70,7 @@ struct StageTiming {
 pub fn view(args: &ViewArgs) -> Result<(), Error> {
     let events = match &args.script {
         Some(path) => {
-            let text = std::fs::read_to_string(path).map_err(FileError::on("read", path))?;
+            let text = read_text(path, "read")?;
             parse_script(&text)
                 .map_err(|e| Error::Request(format!("script '{}': {e}", path.display())))?
         }
