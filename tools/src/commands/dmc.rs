@@ -4,8 +4,7 @@
 //! on the GPU kernels (`imsynth_vk::image::ImageGpu`) or the CPU reference (`kernel::dmc::Cpu`).
 //! Every file is written whole or not at all.
 
-use std::fs::File;
-use std::io::{BufReader, Write};
+use std::io::{Cursor, Write};
 use std::path::{Path, PathBuf};
 
 use image::codecs::png::PngEncoder;
@@ -16,6 +15,7 @@ use imsynth_kernel::dmc::{
     ReadOptions, Style, SurfaceKind,
 };
 use imsynth_scene::io::atomic_write::{write_atomically, FileSet};
+use imsynth_scene::io::input::{read_input, InputKind};
 use imsynth_scene::io::plot::{encode_line_plot, LinePlot, Series};
 use imsynth_scene::io::png::decode_image;
 use imsynth_scene::render::Backend;
@@ -298,8 +298,8 @@ fn read_rate_plot(rows: &[StudyRow]) -> LinePlot {
 
 /// Reads an image file as 8-bit grey (luma of a colour image).
 fn read_grey(path: &Path) -> Result<GreyImage, Error> {
-    let file = File::open(path).map_err(FileError::on("open", path))?;
-    let decoded = decode_image(BufReader::new(file), path)?;
+    let bytes = read_input(path, InputKind::Image, "read").map_err(ImageIoError::from)?;
+    let decoded = decode_image(Cursor::new(bytes), path)?;
     let grey = decoded.to_luma8();
     Ok(GreyImage {
         width: grey.width(),
