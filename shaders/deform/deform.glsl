@@ -12,6 +12,8 @@
 #ifndef IMSYNTH_DEFORM_GLSL
 #define IMSYNTH_DEFORM_GLSL
 
+#extension GL_EXT_control_flow_attributes : require
+
 #ifndef DEFORM_RECORDS_BINDING
 #define DEFORM_RECORDS_BINDING 0
 #endif
@@ -559,9 +561,9 @@ void grid_blend(uint ri, vec3 c, out vec3 d_out, out mat3 g_out) {
     precise vec3 g0 = vec3(0.0);
     precise vec3 g1 = vec3(0.0);
     precise vec3 g2 = vec3(0.0);
-    for (int ii = 0; ii < 4; ++ii) {
-        for (int jj = 0; jj < 4; ++jj) {
-            for (int kk = 0; kk < 4; ++kk) {
+    [[dont_unroll]] for (int ii = 0; ii < 4; ++ii) {
+        [[dont_unroll]] for (int jj = 0; jj < 4; ++jj) {
+            [[dont_unroll]] for (int kk = 0; kk < 4; ++kk) {
                 vec3 disp = grid_displacement(ri, i0 + ii - 1, j0 + jj - 1, k0 + kk - 1);
                 d = d + disp * (nr[ii] * na[jj] * nh[kk]);
                 g0 = g0 + disp * (dr[ii] * na[jj] * nh[kk]);

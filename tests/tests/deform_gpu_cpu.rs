@@ -391,20 +391,33 @@ fn gpu_deform_is_clean_under_sync_validation() {
 
 #[test]
 fn gpu_deform_is_clean_under_gpu_assisted_validation() {
-    // Out-of-bounds checks of every buffer access: one stack of each kind run by the selection,
-    // drag and FFD variants, on few vertices. The instrumented cylindrical and all-kinds variants
-    // exhaust llvmpipe (over 5 GB and 10 minutes to run); they are covered by the standard and
-    // synchronization validation tests.
+    // Out-of-bounds checks of every buffer access in every variant (selection, drag, FFD,
+    // cylindrical FFD and all kinds), on few vertices. Before the cylindrical FFD's gather loops
+    // were kept rolled ([[dont_unroll]], docs/renderers.md), llvmpipe needed over 5 GB and 10
+    // minutes to compile the instrumented cylindrical and all-kinds variants.
     let ctx = gpu_context_with(Validation::GpuAssisted);
-    let light = [group::SELECTION, group::DRAG, group::FFD];
-    let sample: Vec<ResolvedStack> = representative(stacks())
-        .into_iter()
-        .filter(|s| light.contains(&groups(&GpuStack::new(s).expect("encodable").records)))
-        .collect();
+    let sample = representative(stacks());
+    let variant = |s: &ResolvedStack| {
+        let g = groups(&GpuStack::new(s).expect("encodable").records);
+        if g.count_ones() == 1 {
+            g
+        } else {
+            group::ALL
+        }
+    };
+    let mut variants: Vec<u32> = sample.iter().map(variant).collect();
+    variants.sort_unstable();
+    variants.dedup();
     assert_eq!(
-        sample.len(),
-        11,
-        "eight selection kinds, two drags and the FFD"
+        variants,
+        [
+            group::SELECTION,
+            group::DRAG,
+            group::FFD,
+            group::CYLINDRICAL,
+            group::ALL
+        ],
+        "one stack of each variant at least"
     );
     check_stacks(&ctx, 65, &sample);
     assert_no_validation_messages(&ctx);

@@ -23,11 +23,12 @@ use imsynth_kernel::reference_frame::look_at;
 use imsynth_kernel::scene::{Camera, Object, Scene};
 use imsynth_kernel::scene::{Light, Material, ShadingMode, Texture};
 use imsynth_tests::{
-    assert_framebuffer_finite, assert_no_validation_messages, gpu_context, max_abs_diff,
-    perspective_camera, triangle_soup,
+    assert_framebuffer_finite, assert_no_validation_messages, gpu_context, gpu_context_with,
+    max_abs_diff, perspective_camera, triangle_soup,
 };
 use imsynth_vk::raytrace::RayTracer;
 use imsynth_vk::zbuffer::ZBuffer;
+use imsynth_vk::Validation;
 use proptest::prelude::*;
 
 /// Largest colour difference between GPU and CPU on a pixel whose rays hit the same triangles.
@@ -578,6 +579,47 @@ fn assert_hits_match(gpu: &Hit, cpu: &Hit, k: usize) {
             cpu.tri
         );
     }
+}
+
+#[test]
+fn ray_tracer_is_clean_under_gpu_assisted_validation() {
+    // Every buffer access of render.comp (primary, shadow, reflected and refracted rays),
+    // closest.comp and occluded.comp bounds-checked, on a 16x12 mirror-and-glass scene and a
+    // few rays. Mesa 22.3 once rejected the instrumented render kernel (a buffer read in the
+    // light loop's condition; docs/renderers.md): pipeline creation failed with ERROR_UNKNOWN.
+    let ctx = gpu_context_with(Validation::GpuAssisted);
+    let tracer = RayTracer::new(&ctx).expect("pipelines under GPU-assisted validation");
+    let mut s = mirror_and_glass();
+    // 96x72 scaled down: the camera's aspect ratio stays.
+    (s.width, s.height) = (16, 12);
+    let fb = assert_gpu_equals_cpu(
+        "mirror and glass, 16x12",
+        &tracer,
+        &s,
+        &TraceOptions::default(),
+    );
+    assert!(fb.prim.iter().any(|&p| p != 0), "nothing hit");
+    let ts = raytrace::prepare(&s, &TraceOptions::default()).expect("prepare");
+    let rays: Vec<Ray> = (0..64)
+        .map(|k| camera_ray(&ts.params, k % 16, k / 16))
+        .collect();
+    let gpu = tracer
+        .closest_hits(&ts.accel(), &rays, false)
+        .expect("closest")
+        .results;
+    for (k, r) in rays.iter().enumerate() {
+        assert_hits_match(&gpu[k], &closest_hit(&ts.accel(), r, false), k);
+    }
+    let gpu = tracer
+        .occluded(&ts.accel(), &rays)
+        .expect("occluded")
+        .results;
+    let cpu: Vec<u32> = rays
+        .iter()
+        .map(|r| u32::from(occluded(&ts.accel(), r)))
+        .collect();
+    assert_eq!(gpu, cpu, "any-hit results differ");
+    assert_no_validation_messages(&ctx);
 }
 
 #[test]
