@@ -107,6 +107,15 @@ pub enum MeshError {
         /// Vertex index.
         index: usize,
     },
+    /// A position, placed in the world, is not finite or lies outside the renderers'
+    /// coordinate range ([`crate::scene::MAX_COORDINATE`]).
+    #[error("{attribute} of vertex {index} is not finite or lies outside +-16777216 (2^24)")]
+    OutOfRange {
+        /// Which attribute (`deformed and placed position`).
+        attribute: &'static str,
+        /// Vertex index.
+        index: usize,
+    },
     /// A triangle refers to a vertex that does not exist.
     #[error("triangle {triangle} uses vertex {vertex} but the mesh has {count} vertices")]
     IndexOutOfRange {

@@ -4,8 +4,9 @@
 //! that range to world space as [`crate::gpu_scene::prepare::prepare`] does on the CPU:
 //! positions through the object's transform, normals through its inverse transpose
 //! (normalized), and each triangle's face normal from the placed positions (into `TriInfo`).
-//! It also reports the first vertex whose deformed position is not finite, so the render fails
-//! as the read-back path's finiteness check does.
+//! It also reports the first vertex whose deformed position is not finite or is placed outside
+//! the coordinate range ([`crate::scene::MAX_COORDINATE`]), so the render fails as the
+//! read-back path's check does.
 //!
 //! This module is the f32 CPU twin of `shaders/place/vertices.comp` and
 //! `shaders/place/faces.comp` (the same operations in the same order; the shaders mark them
@@ -15,7 +16,7 @@ use bytemuck::{Pod, Zeroable};
 
 use crate::gpu_scene::layout::{Mat4Columns, TriInfo};
 use crate::gpu_scene::prepare::columns;
-use crate::scene::Scene;
+use crate::scene::{in_coordinate_range, Scene};
 use crate::zbuffer::vertex::mat_mul;
 
 /// Invocations per workgroup of both placement kernels.
@@ -94,7 +95,9 @@ pub fn face_normal(a: [f32; 3], b: [f32; 3], c: [f32; 3]) -> [f32; 3] {
 
 /// The twin of `vertices.comp` over `object`: its range of packed `xyz` `positions` and
 /// `normals` (deformed, in object space) placed in the world in place. Returns the first
-/// vertex (counted from the object's first) whose deformed position is not finite.
+/// vertex (counted from the object's first) whose deformed position is not finite or whose
+/// placed position lies outside [`crate::scene::MAX_COORDINATE`] (`vertices.comp` compares
+/// with the push constant `max_coordinate`, that bound in f32, exactly).
 ///
 /// # Panics
 /// Never for `object` from [`place_object`] on arrays of the same scene; a range past the
@@ -112,10 +115,13 @@ pub fn place_vertices(
         .zip(normals[span].chunks_exact_mut(3))
         .enumerate()
     {
-        if non_finite.is_none() && p.iter().any(|x| !x.is_finite()) {
+        let (q, m) = place_vertex(object, [p[0], p[1], p[2]], [n[0], n[1], n[2]]);
+        let placed = q.map(f64::from);
+        if non_finite.is_none()
+            && (p.iter().any(|x| !x.is_finite()) || !in_coordinate_range(placed))
+        {
             non_finite = Some(i as u32);
         }
-        let (q, m) = place_vertex(object, [p[0], p[1], p[2]], [n[0], n[1], n[2]]);
         p.copy_from_slice(&q);
         n.copy_from_slice(&m);
     }

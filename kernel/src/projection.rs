@@ -284,6 +284,21 @@ pub fn frustum(
     )
 }
 
+/// Largest `tan(fov / 2)` of a perspective camera the renderers accept; its inverse `2^-10` is
+/// the smallest. At the smallest and the largest image height ([`crate::scene::MAX_IMAGE_SIDE`]
+/// = `2^14` rows) the ray tracer's per-pixel ray step `2 tan(fov / 2) / height` is still
+/// `>= 2^-23`, so adjacent primary rays differ in f32; the upper bound keeps `1 / tan(fov / 2)`
+/// (the z-buffer's scale and a ray's forward part) as far from zero (docs/scene-format.md,
+/// "Accepted ranges").
+pub const MAX_TAN_HALF_FOV: f64 = 1024.0;
+
+/// Whether a perspective's `tan(fov / 2)` (vertical half-extent over distance) lies in
+/// `[1 / MAX_TAN_HALF_FOV, MAX_TAN_HALF_FOV]`.
+#[must_use]
+pub fn tan_half_fov_in_range(tan_half: f64) -> bool {
+    (1.0 / MAX_TAN_HALF_FOV..=MAX_TAN_HALF_FOV).contains(&tan_half)
+}
+
 /// Symmetric perspective from a vertical field of view `fov_y` (radians, in (0, π)) and an
 /// aspect ratio `aspect = width / height`: the frustum with `top = near·tan(fov_y/2)` and
 /// `right = aspect·top` (Course VII.6.1.2, where the pyramid of vision's side planes are

@@ -185,6 +185,19 @@ pub enum SceneError {
 /// Largest image side accepted by the renderers.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
 
+/// Largest magnitude of a world coordinate the renderers accept, `2^24`: every vertex after
+/// its transforms (and deformations), the eye, the target and the light positions. With it
+/// the f32 products of the ray tracer's triangle test (three coordinate differences) and of
+/// the z-buffer's resolve stay far from overflow, and f32 still holds every integer
+/// (docs/scene-format.md, "Accepted ranges").
+pub const MAX_COORDINATE: f64 = 16_777_216.0;
+
+/// Whether every component of `p` is finite and at most [`MAX_COORDINATE`] in magnitude.
+#[must_use]
+pub fn in_coordinate_range(p: [f64; 3]) -> bool {
+    p.iter().all(|x| x.abs() <= MAX_COORDINATE)
+}
+
 impl Scene {
     /// Checks everything the renderers index or divide by: image size, finite matrices and
     /// vertex data, indices and per-attribute counts, material and texture indices.

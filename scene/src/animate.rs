@@ -10,7 +10,7 @@ use std::borrow::Cow;
 
 use imsynth_kernel::deform::{DeformError, Hierarchy, MasterClock, ResolvedStack};
 use imsynth_kernel::mesh::{Mesh, MeshError};
-use imsynth_kernel::scene::Scene;
+use imsynth_kernel::scene::{in_coordinate_range, Scene};
 use imsynth_vk::deform::{DeformStage, GpuDeformError};
 
 use crate::error::Error;
@@ -150,7 +150,8 @@ pub fn frame_scene<'s>(
         }
     }
     for &(i, _) in &jobs {
-        check_finite(&out.objects[i].mesh).map_err(|e| named(i, e))?;
+        let object = &out.objects[i];
+        check_placed(&object.mesh, &object.transform).map_err(|e| named(i, e))?;
     }
     Ok(Cow::Owned(out))
 }
@@ -183,12 +184,13 @@ pub fn deform_error(scene: &Scene, i: usize, frame: u32, source: DeformError) ->
     }
 }
 
-/// The error of a deformed position of object `i` that is not finite at vertex `index`, as
-/// [`check_finite`] reports it.
+/// The error of a deformed position of object `i` at vertex `index` that is not finite or,
+/// placed, outside the coordinate range (the GPU placement's flag), as [`check_placed`]
+/// reports the latter.
 #[must_use]
-pub fn non_finite_error(scene: &Scene, i: usize, frame: u32, index: usize) -> Error {
-    let source = MeshError::NonFinite {
-        attribute: DEFORMED_POSITION,
+pub fn placement_error(scene: &Scene, i: usize, frame: u32, index: usize) -> Error {
+    let source = MeshError::OutOfRange {
+        attribute: PLACED_POSITION,
         index,
     };
     deform_error(scene, i, frame, source.into())
@@ -196,6 +198,31 @@ pub fn non_finite_error(scene: &Scene, i: usize, frame: u32, index: usize) -> Er
 
 /// The attribute named when a deformed position is not finite.
 const DEFORMED_POSITION: &str = "deformed position";
+/// The attribute named when a deformed position, placed in the world, is out of range.
+const PLACED_POSITION: &str = "deformed and placed position";
+
+/// Checks that a deformed mesh's positions are finite and that, placed by the object's
+/// `transform`, they lie in the renderers' coordinate range
+/// ([`imsynth_kernel::scene::MAX_COORDINATE`]).
+///
+/// # Errors
+/// The first vertex that is not finite, else the first placed out of range.
+pub fn check_placed(mesh: &Mesh, transform: &glam::DMat4) -> Result<(), DeformError> {
+    check_finite(mesh)?;
+    let placed = |p: &glam::Vec3| transform.transform_point3(p.as_dvec3()).to_array();
+    match mesh
+        .positions
+        .iter()
+        .position(|p| !in_coordinate_range(placed(p)))
+    {
+        Some(index) => Err(MeshError::OutOfRange {
+            attribute: PLACED_POSITION,
+            index,
+        }
+        .into()),
+        None => Ok(()),
+    }
+}
 
 /// Checks that a deformed mesh's positions are finite (a control function can overflow).
 ///

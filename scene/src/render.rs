@@ -24,7 +24,7 @@ use imsynth_vk::{Context, DispatchTime, SceneBuffers, VkError};
 use serde::{Deserialize, Serialize};
 
 use crate::animate::{
-    deform_error, frame_scene, frame_stacks, non_finite_error, Animation, Deformer,
+    deform_error, frame_scene, frame_stacks, placement_error, Animation, Deformer,
 };
 use crate::error::Error;
 
@@ -320,7 +320,7 @@ impl Sequence<'_, '_, '_> {
         })?;
         for (&i, bad) in objects.iter().zip(deformed.non_finite()?) {
             if let Some(index) = bad {
-                return Err(non_finite_error(scene, i, frame, index as usize));
+                return Err(placement_error(scene, i, frame, index as usize));
             }
         }
         Ok(rendered.framebuffer)

@@ -297,7 +297,7 @@ const BROKEN: &[(&str, &[&str])] = &[
     ("{C}observer = { distance = 3, theta_deg = 0, phi_deg = 0 }\n", &["scene.toml:3:12: camera.observer:", "only one of"]),
     ("[camera]\nlook_at = { eye = [1, 1, 1], target = [1, 1, 1] }\n", &["scene.toml:2:39: camera.look_at.target:", "must differ"]),
     ("[camera]\nlook_at = { eye = [0, 5, 0], target = [0, 0, 0] }\n", &["camera.look_at.up:", "parallel"]),
-    ("{C}fov_deg = 180\n", &["scene.toml:3:11: camera.fov_deg:", "(0, 180)"]),
+    ("{C}fov_deg = 180\n", &["scene.toml:3:11: camera.fov_deg:", "[0.11191, 179.88809]"]),
     ("{C}fov_deg = 40\nscreen_distance = 2\n", &["camera.fov_deg:", "not both"]),
     ("{C}near = 0\n", &["scene.toml:3:8: camera.near:", "must be > 0"]),
     ("{C}near = 5\nfar = 2\n", &["scene.toml:4:7: camera.far:", "must be > near"]),

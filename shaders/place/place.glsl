@@ -20,9 +20,12 @@ layout(local_size_x = 64) in;
 
 layout(std430, binding = 0) readonly buffer Objects { PlaceObject objects[]; };
 
+// Matches imsynth_vk::place::PlacePush.
 layout(push_constant) uniform Push {
     uint object;
     uint row_width;
+    // imsynth_kernel::scene::MAX_COORDINATE: vertices.comp flags a vertex placed beyond it.
+    float max_coordinate;
 } pc;
 
 // The invocation's index in a 1D or 2D grid of workgroups.

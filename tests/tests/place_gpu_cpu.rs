@@ -15,9 +15,12 @@ use imsynth_kernel::gpu_scene::prepare::prepare;
 use imsynth_kernel::mesh::{sphere, subdivided_cube};
 use imsynth_kernel::place::{place_faces, place_object, place_vertices};
 use imsynth_kernel::scene::{Scene, ShadingMode};
-use imsynth_tests::{assert_no_validation_messages, gpu_context, perspective_camera, scene_with};
+use imsynth_tests::{
+    assert_no_validation_messages, gpu_context, gpu_context_with, perspective_camera, scene_with,
+};
 use imsynth_vk::deform::{DeformInputs, DeformStage};
 use imsynth_vk::place::{DeformedObjects, PlaceStage};
+use imsynth_vk::Validation;
 use imsynth_vk::{Batch, Context, SceneBuffers};
 
 /// A ball, an undeformed slab and a bar, the first and last deformed, each with a transform
@@ -262,5 +265,39 @@ fn a_non_finite_deformed_position_is_flagged_at_its_first_vertex() {
     let first = cpu.non_finite[1].expect("the twin overflows");
     let gpu = gpu(&ctx, &s, &[(&jobs, true)]).remove(0);
     assert_eq!(gpu.non_finite, vec![None, Some(first)]);
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn a_position_placed_past_the_coordinate_range_is_flagged_like_a_non_finite_one() {
+    // A taper of slope 1e10 leaves the slab finite (about 1e9 across) but past 2^24
+    // (docs/scene-format.md, "Accepted ranges"): GPU and twin flag the same first vertex.
+    let ctx = gpu_context();
+    let s = scene();
+    let far = Deformation::Taper(Taper {
+        axis: Axis::Z,
+        f: ControlFunction::linear(1.0, 1e10),
+        g: ControlFunction::constant(1.0),
+    });
+    let mut jobs = stacks(1.2);
+    jobs[1].1 = ResolvedStack::composition(vec![far]).expect("valid");
+    let cpu = twin(&s, &jobs, true);
+    assert!(cpu.positions.iter().all(|x| x.is_finite()));
+    let first = cpu.non_finite[1].expect("the twin flags the slab");
+    let gpu = gpu(&ctx, &s, &[(&jobs, true)]).remove(0);
+    assert_eq!(gpu.non_finite, vec![None, Some(first)]);
+    assert_no_validation_messages(&ctx);
+}
+
+#[test]
+fn deformation_and_placement_are_clean_under_gpu_assisted_validation() {
+    // Every buffer access of the deformation and both placement kernels bounds-checked.
+    let ctx = gpu_context_with(Validation::GpuAssisted);
+    let s = scene();
+    let jobs = stacks(1.2);
+    let cpu = twin(&s, &jobs, true);
+    let gpu = gpu(&ctx, &s, &[(&jobs, true)]).remove(0);
+    assert!(max_error(&gpu.positions, &cpu.positions) <= 1e-5);
+    assert_eq!(gpu.non_finite, vec![None, None]);
     assert_no_validation_messages(&ctx);
 }

@@ -116,6 +116,59 @@ fn malformed_scene_exits_65_naming_file_line_and_field() {
 }
 
 #[test]
+fn values_past_the_accepted_ranges_exit_65_naming_the_field() {
+    // Issue 11 item 3: refused at load time (docs/scene-format.md, "Accepted ranges").
+    let dir = scratch("ranges");
+    let camera = "[camera]\nlook_at = { eye = [0, 0, 3], target = [0, 0, 0] }\n";
+    let fov = write(
+        &dir,
+        "fov.toml",
+        &format!("{camera}fov_deg = 1e-30\n[[objects]]\nkind = \"cube\"\n"),
+    );
+    let far = write(&dir, "far.toml", &format!("{camera}[[objects]]\nkind = \"cube\"\ntransforms = [{{ translate = [1e300, 0, 0] }}]\n"));
+    for (scene, place) in [
+        (&fov, "3:11: camera.fov_deg: must be in [0.11191, 179.88809]"),
+        (&far, "5:14: objects[0].transforms: the transformed bounding box must lie within +-16777216 (2^24)"),
+    ] {
+        let out = dir.join("o.exr");
+        let run = imsynth(&["render", scene, "--backend", "cpu", "--out", &out.to_string_lossy()], &[]);
+        assert_fails(&run, 65, &[&format!("{scene}:{place}")]);
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn a_deformation_past_the_coordinate_range_exits_65_on_both_backends() {
+    // A translation by f = 2e7 carries the cube past 2^24; by 1.6e7 it stays inside.
+    let dir = scratch("deformed_range");
+    let scene = |f: &str| {
+        format!("[image]\nwidth = 8\nheight = 8\n[camera]\nlook_at = {{ eye = [0, 0, 3], target = [0, 0, 0] }}\n[[objects]]\nkind = \"cube\"\ndeform = [{{ kind = \"translation\", f = {f}, g = 0 }}]\n")
+    };
+    let past = write(&dir, "past.toml", &scene("2e7"));
+    let inside = write(&dir, "inside.toml", &scene("1.6e7"));
+    for backend in ["cpu", "gpu"] {
+        let out = dir.join(format!("{backend}.exr"));
+        let out = out.to_string_lossy();
+        let run = imsynth(&["render", &past, "--backend", backend, "--out", &out], &[]);
+        assert_fails(
+            &run,
+            65,
+            &[
+                "objects[0]",
+                "frame 0",
+                "deformed and placed position of vertex",
+                "lies outside +-16777216 (2^24)",
+            ],
+        );
+        let run = imsynth(
+            &["render", &inside, "--backend", backend, "--out", &out],
+            &[],
+        );
+        assert_code(&run, 0);
+    }
+}
+
+#[test]
 fn missing_obj_exits_65() {
     let dir = scratch("missing-obj");
     let scene = write(&dir, "s.toml", "[camera]\nlook_at = { eye = [0, 0, 3], target = [0, 0, 0] }\n[[objects]]\nkind = \"obj\"\npath = \"models/none.obj\"\n");

@@ -24,7 +24,7 @@ use crate::{
     Batch, Buffer, ComputePipeline, Context, MemoryLocation, Result, SceneBuffers, VkError,
 };
 
-/// Push constants of both placement kernels (8 bytes).
+/// Push constants of both placement kernels (12 bytes).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct PlacePush {
@@ -32,6 +32,9 @@ pub struct PlacePush {
     pub object: u32,
     /// Invocations per dispatch row (workgroups along x times 64).
     pub row_width: u32,
+    /// [`imsynth_kernel::scene::MAX_COORDINATE`] (exact in f32): a vertex placed beyond it is
+    /// flagged with the non-finite ones.
+    pub max_coordinate: f32,
 }
 
 /// The placement pipelines.
@@ -74,6 +77,7 @@ impl<'c> PlaceStage<'c> {
         let push = PlacePush {
             object,
             row_width: grid[0].saturating_mul(WORKGROUP),
+            max_coordinate: imsynth_kernel::scene::MAX_COORDINATE as f32,
         };
         batch.dispatch(
             pipeline,

@@ -13,14 +13,17 @@
 use glam::{DMat4, DVec3, DVec4};
 use imsynth_kernel::projection::{
     axonometric_rotation, dimetric_angles, frustum, oblique_shear, orthographic, perspective_fov,
-    perspective_screen_distance, OrthoView, ProjectionError, CABINET_RATIO, CAVALIER_RATIO,
-    ISOMETRIC_PHI, ISOMETRIC_THETA,
+    perspective_screen_distance, tan_half_fov_in_range, OrthoView, ProjectionError, CABINET_RATIO,
+    CAVALIER_RATIO, ISOMETRIC_PHI, ISOMETRIC_THETA, MAX_TAN_HALF_FOV,
 };
 use imsynth_kernel::reference_frame::{look_at, observer_view, PhigsView};
 use imsynth_kernel::scene::Camera;
 use imsynth_kernel::transform::Transform3;
 
-use super::check::{check_params, direction, dvec3, finite, in_range, invalid, positive, Invalid};
+use super::check::{
+    check_params, direction, dvec3, finite, in_range, invalid, point, positive, within_range,
+    Invalid,
+};
 use super::file::{CameraSection, OrthoViewName, Phigs, ProjectionKind};
 use super::locate::FieldPath;
 
@@ -77,10 +80,25 @@ pub fn build_camera(
             &[],
             &[],
         )?;
-        return phigs_camera(phigs, &path.key("phigs"));
+        let camera = phigs_camera(phigs, &path.key("phigs"))?;
+        return eye_in_range(camera, &path.key("phigs"));
     }
     let placement = placement(camera, path)?;
-    projected_camera(camera, &placement, aspect, path)
+    let built = projected_camera(camera, &placement, aspect, path)?;
+    let name = if camera.look_at.is_some() {
+        "look_at"
+    } else {
+        "observer"
+    };
+    eye_in_range(built, &path.key(name))
+}
+
+/// `camera` if its eye (the centre of projection, or the view's origin for a parallel one)
+/// lies in the renderers' coordinate range; `path` names the placement.
+fn eye_in_range(camera: Camera, path: &FieldPath) -> Result<Camera, Invalid> {
+    let eye = camera.view.inverse().transform_point3(DVec3::ZERO);
+    within_range(path, "the eye ", eye, eye)?;
+    Ok(camera)
 }
 
 /// Which of the projection's flat fields are given (including near and far).
@@ -106,8 +124,8 @@ fn projection_params(c: &CameraSection) -> [(&'static str, bool); 13] {
 fn placement(camera: &CameraSection, path: &FieldPath) -> Result<Placement, Invalid> {
     if let Some(l) = &camera.look_at {
         let p = path.key("look_at");
-        let eye = dvec3(&p.key("eye"), l.eye)?;
-        let target = dvec3(&p.key("target"), l.target)?;
+        let eye = point(&p.key("eye"), l.eye)?;
+        let target = point(&p.key("target"), l.target)?;
         let up = direction(&p.key("up"), l.up.unwrap_or([0.0, 1.0, 0.0]))?;
         let pivot = (target - eye).length();
         if !(pivot > 0.0 && pivot.is_finite()) {
@@ -130,7 +148,7 @@ fn placement(camera: &CameraSection, path: &FieldPath) -> Result<Placement, Inva
     let rho = positive(&p.key("distance"), o.distance)?;
     let theta = finite(&p.key("theta_deg"), o.theta_deg)?.to_radians();
     let phi = finite(&p.key("phi_deg"), o.phi_deg)?.to_radians();
-    let target = dvec3(&p.key("target"), o.target.unwrap_or([0.0; 3]))?;
+    let target = point(&p.key("target"), o.target.unwrap_or([0.0; 3]))?;
     let screen_distance = o
         .screen_distance
         .map(|d| positive(&p.key("screen_distance"), d))
@@ -296,10 +314,14 @@ fn perspective(
                 );
             }
             let fov = fov.unwrap_or(DEFAULT_FOV_DEG);
-            if !(fov > 0.0 && fov < 180.0) {
+            if !tan_half_fov_in_range((0.5 * fov).to_radians().tan()) {
+                let [lo, hi] =
+                    [1.0 / MAX_TAN_HALF_FOV, MAX_TAN_HALF_FOV].map(|t| 2.0 * t.atan().to_degrees());
                 return invalid(
                     &path.key("fov_deg"),
-                    format!("must be in (0, 180), got {fov}"),
+                    format!(
+                        "must be in [{lo:.5}, {hi:.5}] (tan(fov / 2) in [2^-10, 2^10]), got {fov}"
+                    ),
                 );
             }
             perspective_fov(fov.to_radians(), aspect, near, far).map_err(projection_error(path))
@@ -311,6 +333,14 @@ fn perspective(
                     .screen_half_height
                     .unwrap_or(DEFAULT_SCREEN_HALF_HEIGHT),
             )?;
+            if !tan_half_fov_in_range(hh / d) {
+                return invalid(
+                    &path.key("screen_half_height"),
+                    format!(
+                        "screen_half_height / screen distance (tan(fov / 2)) must be in [2^-10, 2^10], got {hh} / {d}"
+                    ),
+                );
+            }
             perspective_screen_distance(d, hh * aspect, hh, near, far)
                 .map_err(projection_error(path))
         }
@@ -360,7 +390,7 @@ fn window(path: &FieldPath, w: [f64; 4], layout: &str) -> Result<[f64; 4], Inval
 /// `z = -d`, followed by the orthographic box of the window (parallel; Foley et al. §6.5).
 fn phigs_camera(p: &Phigs, path: &FieldPath) -> Result<Camera, Invalid> {
     let view = PhigsView {
-        vrp: dvec3(&path.key("vrp"), p.vrp)?,
+        vrp: point(&path.key("vrp"), p.vrp)?,
         vpn: direction(&path.key("vpn"), p.vpn)?,
         vup: direction(&path.key("vup"), p.vup)?,
         prp: dvec3(&path.key("prp"), p.prp)?,

@@ -2,6 +2,7 @@
 //! can be placed in the file.
 
 use glam::{DVec3, Vec3};
+use imsynth_kernel::scene::{in_coordinate_range, MAX_COORDINATE};
 
 use super::locate::FieldPath;
 
@@ -67,6 +68,30 @@ pub fn dvec3(field: &FieldPath, v: [f64; 3]) -> Result<DVec3, Invalid> {
     } else {
         invalid(field, format!("must be finite, got {v:?}"))
     }
+}
+
+/// A point in the renderers' coordinate range ([`MAX_COORDINATE`]).
+pub fn point(field: &FieldPath, v: [f64; 3]) -> Result<DVec3, Invalid> {
+    let d = dvec3(field, v)?;
+    within_range(field, "", d, d)?;
+    Ok(d)
+}
+
+/// Checks that the box `[lo, hi]` (`what` names it in the message, e.g. "the transformed
+/// bounding box ") lies within the renderers' coordinate range ([`MAX_COORDINATE`]).
+pub fn within_range(field: &FieldPath, what: &str, lo: DVec3, hi: DVec3) -> Result<(), Invalid> {
+    if in_coordinate_range(lo.to_array()) && in_coordinate_range(hi.to_array()) {
+        return Ok(());
+    }
+    let shown = if lo == hi {
+        format!("{:?}", lo.to_array())
+    } else {
+        format!("{:?} .. {:?}", lo.to_array(), hi.to_array())
+    };
+    invalid(
+        field,
+        format!("{what}must lie within +-{MAX_COORDINATE} (2^24) in every coordinate, got {shown}"),
+    )
 }
 
 /// A finite, nonzero direction.

@@ -3,7 +3,7 @@
 use imsynth_kernel::scene::Light;
 
 use super::check::{
-    check_params, color, direction, in_range, invalid, positive, to_f32, vec3_f32, Invalid,
+    check_params, color, direction, in_range, invalid, point, positive, to_f32, vec3_f32, Invalid,
 };
 use super::file::{LightEntry, LightKind};
 use super::locate::FieldPath;
@@ -52,7 +52,10 @@ pub fn build_light(entry: &LightEntry, path: &FieldPath) -> Result<Light, Invali
         let p = path.key("direction");
         direction(&p, entry.direction.unwrap_or_default()).and_then(|d| vec3_f32(&p, d.to_array()))
     };
-    let position = || vec3_f32(&path.key("position"), entry.position.unwrap_or_default());
+    let position = || {
+        let p = path.key("position");
+        point(&p, entry.position.unwrap_or_default()).and_then(|q| vec3_f32(&p, q.to_array()))
+    };
     Ok(match entry.kind {
         LightKind::Directional => Light::Directional {
             direction: dir()?,

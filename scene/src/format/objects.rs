@@ -5,12 +5,16 @@
 
 use std::path::Path;
 
+use glam::{DMat4, DVec3};
+
 use imsynth_kernel::mesh::{cone, cylinder, sphere, subdivided_cube, torus, Mesh};
 use imsynth_kernel::scene::Object;
 use imsynth_kernel::scene::ShadingMode;
 use imsynth_kernel::transform::Transform3;
 
-use super::check::{check_params, direction, dvec3, finite, invalid, positive, Invalid};
+use super::check::{
+    check_params, direction, dvec3, finite, invalid, positive, within_range, Invalid,
+};
 use super::file::{ObjectEntry, ObjectKind, ShadingName, TransformStep};
 use super::locate::FieldPath;
 use super::materials::Materials;
@@ -72,12 +76,43 @@ pub fn build_object(
         None => ShadingMode::default(),
     };
     let transform = compose(&entry.transforms, &path.key("transforms"))?;
+    let field = if entry.transforms.is_empty() {
+        path.clone()
+    } else {
+        path.key("transforms")
+    };
+    let (lo, hi) = transformed_bounds(&mesh, &transform.matrix());
+    within_range(&field, "the transformed bounding box ", lo, hi)?;
     Ok(Object {
         name,
         mesh,
         transform: transform.matrix(),
         shading,
     })
+}
+
+/// The world-space bounding box of `mesh` placed by the affine `transform`: the box of its
+/// object-space box's eight corners (an affine map keeps every vertex inside it).
+fn transformed_bounds(mesh: &Mesh, transform: &DMat4) -> (DVec3, DVec3) {
+    let (mut lo, mut hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for p in &mesh.positions {
+        lo = lo.min(p.as_dvec3());
+        hi = hi.max(p.as_dvec3());
+    }
+    if mesh.positions.is_empty() {
+        return (DVec3::ZERO, DVec3::ZERO);
+    }
+    let (mut out_lo, mut out_hi) = (DVec3::INFINITY, DVec3::NEG_INFINITY);
+    for k in 0..8 {
+        let corner = DVec3::select(glam::BVec3::new(k & 1 != 0, k & 2 != 0, k & 4 != 0), hi, lo);
+        let q = transform.transform_point3(corner);
+        if !q.is_finite() {
+            return (q, q);
+        }
+        out_lo = out_lo.min(q);
+        out_hi = out_hi.max(q);
+    }
+    (out_lo, out_hi)
 }
 
 /// The object-to-world transform of `steps`: `T = Tn * ... * T1`.
