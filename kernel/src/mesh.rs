@@ -111,7 +111,7 @@ pub enum MeshError {
     /// coordinate range ([`crate::scene::MAX_COORDINATE`]).
     #[error("{attribute} of vertex {index} is not finite or lies outside +-16777216 (2^24)")]
     OutOfRange {
-        /// Which attribute (`deformed and placed position`).
+        /// Which attribute (`deformed position`).
         attribute: &'static str,
         /// Vertex index.
         index: usize,

@@ -198,8 +198,9 @@ pub fn placement_error(scene: &Scene, i: usize, frame: u32, index: usize) -> Err
 
 /// The attribute named when a deformed position is not finite.
 const DEFORMED_POSITION: &str = "deformed position";
-/// The attribute named when a deformed position, placed in the world, is out of range.
-const PLACED_POSITION: &str = "deformed and placed position";
+/// The attribute named when a deformed position, placed in the world, is out of range (the
+/// same words as [`DEFORMED_POSITION`]: the GPU flag does not tell the two apart).
+const PLACED_POSITION: &str = "deformed position";
 
 /// Checks that a deformed mesh's positions are finite and that, placed by the object's
 /// `transform`, they lie in the renderers' coordinate range

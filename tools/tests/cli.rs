@@ -156,7 +156,7 @@ fn a_deformation_past_the_coordinate_range_exits_65_on_both_backends() {
             &[
                 "objects[0]",
                 "frame 0",
-                "deformed and placed position of vertex",
+                "deformed position of vertex",
                 "lies outside +-16777216 (2^24)",
             ],
         );
