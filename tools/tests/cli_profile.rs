@@ -1,7 +1,8 @@
 //! `imsynth profile` on lavapipe with a tiny scene, `-n 2 --warmup 1`: the JSON report has
 //! the documented shape (schema_version 1) for each kernel and the Chrome trace parses back
-//! with one complete event per dispatch per run, runs laid out one after another. Speed is
-//! never asserted.
+//! with one complete event per dispatch per run, runs laid out one after another; where the
+//! device can draw, the driver comparison's numbers exist and are finite. Speed is never
+//! asserted.
 
 mod common;
 
@@ -42,6 +43,22 @@ fn profile_scene(kernel: &str, scene: &str, dir: &Path) -> (Value, Value) {
     let report: Value = serde_json::from_str(&run.stdout)
         .unwrap_or_else(|e| panic!("report is not JSON ({e}):\n{}", run.stdout));
     (report, read_json(&trace))
+}
+
+/// Whether the device `imsynth profile` picks (IMSYNTH_DEVICE unset) can run the driver's
+/// rasterizer: its queue family has graphics and the device has `geometryShader`.
+fn device_draws() -> bool {
+    let ctx = imsynth_vk::Context::new(&imsynth_vk::ContextOptions::default())
+        .unwrap_or_else(|e| panic!("the profile tests need a Vulkan device: {e}"));
+    // SAFETY: the physical device belongs to the context's instance, alive here.
+    let families = unsafe {
+        ctx.instance()
+            .get_physical_device_queue_family_properties(ctx.physical_device())
+    };
+    let graphics = families[ctx.queue().1 as usize]
+        .queue_flags
+        .contains(ash::vk::QueueFlags::GRAPHICS);
+    graphics && ctx.info().geometry_shader
 }
 
 fn read_json(path: &Path) -> Value {
@@ -175,11 +192,29 @@ fn profile_zbuffer_json_and_trace() {
     if !trusted {
         assert_eq!(z["driver_over_compute"], z["wall"]["driver_over_compute"]);
     }
-    if !z["driver"].is_null() {
+    // The driver comparison is there exactly where the device can draw (issue 19 item 8):
+    // lavapipe can, so CI always checks its numbers.
+    let draws = device_draws();
+    assert_eq!(!z["driver"].is_null(), draws, "driver: {}", z["driver"]);
+    if draws {
         assert_eq!(z["driver"]["runs"], 2);
+        for key in ["median_ns", "min_ns", "max_ns"] {
+            let v = num(&z["driver"][key]);
+            assert!(v.is_finite() && v > 0.0, "driver.{key} = {v}");
+        }
+        assert!(num(&z["driver"]["relative_spread"]).is_finite());
         let agreement = num(&z["agreement"]);
-        assert!((0.0..=1.0).contains(&agreement));
-        assert!(num(&z["driver_over_compute"]) > 0.0);
+        assert!((0.9..=1.0).contains(&agreement), "agreement {agreement}");
+        let ratio = num(&z["driver_over_compute"]);
+        assert!(
+            ratio.is_finite() && ratio > 0.0,
+            "driver_over_compute {ratio}"
+        );
+        let wall = num(&z["wall"]["driver_median_ns"]);
+        assert!(
+            wall.is_finite() && wall > 0.0,
+            "wall.driver_median_ns {wall}"
+        );
     }
     let events = check_trace(&trace, &report);
     let labels: Vec<&str> = events.iter().filter_map(|e| e["name"].as_str()).collect();
