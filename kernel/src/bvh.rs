@@ -457,6 +457,22 @@ fn partition(
     (mid, [bounds_of(left), bounds_of(right)])
 }
 
+/// The build's triangles: box, centroid and index of each.
+fn prims_of(triangles: &[[Vec3; 3]]) -> Vec<Prim> {
+    triangles
+        .iter()
+        .zip(0_u32..)
+        .map(|(t, index)| {
+            let bounds = Aabb::of_triangle(t);
+            Prim {
+                bounds,
+                centroid: (bounds.min + bounds.max) * 0.5,
+                index,
+            }
+        })
+        .collect()
+}
+
 /// A subtree before flattening: its nodes (root first, children indices into the same list)
 /// and their boxes.
 type Subtree = (Vec<BuildNode>, Vec<Aabb>);
@@ -589,18 +605,7 @@ pub fn build(triangles: &[[Vec3; 3]], options: &BvhOptions) -> Result<Bvh, BvhEr
     {
         return Err(BvhError::NonFinite { triangle: t });
     }
-    let mut prims: Vec<Prim> = triangles
-        .iter()
-        .zip(0_u32..)
-        .map(|(t, index)| {
-            let bounds = Aabb::of_triangle(t);
-            Prim {
-                bounds,
-                centroid: (bounds.min + bounds.max) * 0.5,
-                index,
-            }
-        })
-        .collect();
+    let mut prims = prims_of(triangles);
     let threads = std::thread::available_parallelism().map_or(1, usize::from);
     let bounds = bounds_of(&prims);
     let (tree, boxes) = build_node(
@@ -769,18 +774,7 @@ mod tests {
         let tris = soup(3 * PARALLEL_MIN, 11, 1.0, Vec3::ZERO);
         let o = BvhOptions::default();
         let flat = |levels: u32| {
-            let mut prims: Vec<Prim> = tris
-                .iter()
-                .zip(0_u32..)
-                .map(|(t, index)| {
-                    let bounds = Aabb::of_triangle(t);
-                    Prim {
-                        bounds,
-                        centroid: (bounds.min + bounds.max) * 0.5,
-                        index,
-                    }
-                })
-                .collect();
+            let mut prims = prims_of(&tris);
             let bounds = bounds_of(&prims);
             let (tree, boxes) = build_node(&mut prims, 0, 0, bounds, &o, levels);
             let mut bvh = flatten(&tree, &boxes, &o);

@@ -6,8 +6,9 @@
 //! pointwise passes included). Validation stays clean.
 
 use imsynth_kernel::image::{run_chain_with, AnyImage, ImageF32, ImageU8, Op};
-use imsynth_tests::{assert_no_validation_messages, gpu_context};
+use imsynth_tests::{assert_no_validation_messages, gpu_context, gpu_context_with};
 use imsynth_vk::image::{GpuImageError, ImageGpu};
+use imsynth_vk::Validation;
 
 /// f32 outputs: `|gpu - cpu| <= F32_TOLERANCE * max(1, |cpu|)`. The kernels evaluate the same
 /// f32 operations in the same order (`precise`, no contraction); what differs is the driver's
@@ -429,4 +430,44 @@ fn long_chains_gpu_equal_cpu() {
         ],
         4,
     );
+}
+
+#[test]
+fn image_kernels_are_clean_under_gpu_assisted_validation() {
+    // Every kernel of shaders/image/ (pointwise, separable rows and columns, median, derivatives,
+    // Canny, histogram, scan, min/max, morphology, labelling and union-find) with every buffer
+    // access bounds-checked by the layer, on small images, and still equal to the CPU.
+    let ctx = gpu_context_with(Validation::GpuAssisted);
+    let gpu = ImageGpu::new(&ctx);
+    let mut rng = Rng(12);
+    let rgb = AnyImage::U8(rng.scene_u8(23, 15, 3));
+    let grey = AnyImage::U8(rng.scene_u8(23, 15, 1));
+    let unit = AnyImage::F32(rng.unit_f32(17, 11, 1));
+    let chains: [(&[(&str, &[&str])], &AnyImage); 4] = [
+        (
+            &[
+                ("gray", &[]),
+                ("gaussian", &["sigma=1"]),
+                ("median", &[]),
+                ("sobel", &["norm=l1", "depth=u8"]),
+                ("otsu", &[]),
+            ],
+            &rgb,
+        ),
+        (&[("canny", &["low=20", "high=60"])], &grey),
+        (
+            &[
+                ("equalize", &[]),
+                ("adaptive_threshold", &["block=5"]),
+                ("close", &["shape=ellipse", "ksize=3"]),
+                ("label", &["connectivity=8"]),
+            ],
+            &grey,
+        ),
+        (&[("normalize", &["depth=u8"])], &unit),
+    ];
+    for (chain, input) in chains {
+        compare(&gpu, chain, input, &[]);
+    }
+    assert_no_validation_messages(&ctx);
 }

@@ -8,24 +8,35 @@ use imsynth_kernel::framebuffer::Channel;
 use imsynth_scene::format::{default_scene, Overrides};
 use imsynth_scene::render::{Renderer, Renderers};
 use imsynth_scene::view::channel::channel_rgba8;
-use imsynth_tests::{assert_no_validation_messages, gpu_context};
+use imsynth_tests::{assert_no_validation_messages, gpu_context, gpu_context_with};
 use imsynth_vk::present::{ChannelPass, TexelOrder};
-use imsynth_vk::{Batch, Buffer, MemoryLocation};
+use imsynth_vk::{Batch, Buffer, Context, MemoryLocation, Validation};
 
 #[test]
 fn gpu_channels_equal_their_cpu_twin() {
-    let ctx = gpu_context();
+    check(&gpu_context(), 61, 43);
+}
+
+#[test]
+fn present_kernels_are_clean_under_gpu_assisted_validation() {
+    // depth_range.comp and channel.comp with every buffer access bounds-checked.
+    check(&gpu_context_with(Validation::GpuAssisted), 16, 12);
+}
+
+/// Every channel of the default scene at `width x height`, by both renderers, in both texel
+/// orders: the GPU conversion against its CPU twin.
+fn check(ctx: &Context, width: u32, height: u32) {
     let overrides = Overrides {
-        width: Some(61),
-        height: Some(43),
+        width: Some(width),
+        height: Some(height),
         ..Overrides::default()
     };
     let scene = default_scene(&overrides).unwrap().scene;
-    let renderers = Renderers::new(Some(&ctx));
-    let pass = ChannelPass::new(&ctx).unwrap();
-    let range = Buffer::new(&ctx, "test.depth_range", 8, MemoryLocation::GpuOnly).unwrap();
-    let n = 61 * 43;
-    let texels = Buffer::new(&ctx, "test.texels", 4 * n, MemoryLocation::GpuToCpu).unwrap();
+    let renderers = Renderers::new(Some(ctx));
+    let pass = ChannelPass::new(ctx).unwrap();
+    let range = Buffer::new(ctx, "test.depth_range", 8, MemoryLocation::GpuOnly).unwrap();
+    let n = u64::from(width * height);
+    let texels = Buffer::new(ctx, "test.texels", 4 * n, MemoryLocation::GpuToCpu).unwrap();
     for renderer in [Renderer::Zbuffer, Renderer::Raytrace] {
         let image = renderers
             .render_to_device(&scene, renderer, &Default::default())
@@ -35,7 +46,7 @@ fn gpu_channels_equal_their_cpu_twin() {
         for channel in Channel::ALL {
             let want = channel_rgba8(&framebuffer, channel);
             for order in [TexelOrder::Rgba, TexelOrder::Bgra] {
-                let mut batch = Batch::new(&ctx, "test.channel").unwrap();
+                let mut batch = Batch::new(ctx, "test.channel").unwrap();
                 pass.record(&mut batch, &image, channel, order, &range, &texels)
                     .unwrap();
                 batch.submit().unwrap();
@@ -58,5 +69,5 @@ fn gpu_channels_equal_their_cpu_twin() {
             }
         }
     }
-    assert_no_validation_messages(&ctx);
+    assert_no_validation_messages(ctx);
 }

@@ -27,11 +27,12 @@ fn sphere_disc_pixels(height: u32) -> f64 {
     std::f64::consts::PI * radius * radius
 }
 
-/// Renders SPHERE with `renderer` on `backend` plus `extra` options (validation on).
-fn render(renderer: &str, backend: &str, extra: &[&str]) -> Framebuffer {
+/// Renders SPHERE with `renderer` on `backend` plus `extra` options (validation on), in a
+/// scratch folder of the test `test` (tests run in parallel: each needs its own folders).
+fn render(test: &str, renderer: &str, backend: &str, extra: &[&str]) -> Framebuffer {
     let dir = common::scratch(
         "cli_pixels",
-        &format!("{renderer}-{backend}{}", extra.join("")),
+        &format!("{test}-{renderer}-{backend}{}", extra.join("")),
     );
     let scene = write(&dir, "sphere.toml", SPHERE);
     let out: PathBuf = dir.join("sphere.exr");
@@ -76,7 +77,7 @@ fn a_render_covers_the_projected_area_of_its_sphere() {
     let perimeter = 2.0 * (std::f64::consts::PI * disc).sqrt();
     let shrunk = disc * (std::f64::consts::PI / 32.0).cos().powi(2);
     for (renderer, backend) in PAIRS {
-        let fb = render(renderer, backend, &[]);
+        let fb = render("area", renderer, backend, &[]);
         assert_eq!((fb.width, fb.height), (96, 64));
         let covered = fb.id.iter().filter(|&&id| id == 1).count() as f64;
         assert!(
@@ -101,8 +102,8 @@ fn a_render_covers_the_projected_area_of_its_sphere() {
 #[test]
 fn shading_changes_the_colours_but_not_the_visibility() {
     for (renderer, backend) in PAIRS {
-        let phong = render(renderer, backend, &[]);
-        let flat = render(renderer, backend, &["--shading", "flat"]);
+        let phong = render("shading", renderer, backend, &[]);
+        let flat = render("shading", renderer, backend, &["--shading", "flat"]);
         assert_eq!(
             phong.prim, flat.prim,
             "{renderer} on {backend}: visibility changed"
