@@ -443,7 +443,8 @@ fn image_kernels_are_clean_under_gpu_assisted_validation() {
     let rgb = AnyImage::U8(rng.scene_u8(23, 15, 3));
     let grey = AnyImage::U8(rng.scene_u8(23, 15, 1));
     let unit = AnyImage::F32(rng.unit_f32(17, 11, 1));
-    let chains: [(&[(&str, &[&str])], &AnyImage); 4] = [
+    type Chain<'a> = &'a [(&'a str, &'a [&'a str])];
+    let chains: [(Chain<'_>, &AnyImage); 4] = [
         (
             &[
                 ("gray", &[]),
