@@ -10,7 +10,7 @@ use imsynth_kernel::image::histogram::Histogram;
 use plotters::prelude::*;
 
 use crate::error::ImageIoError;
-use crate::io::plot::{encode_rgb_png, font, FONT};
+use crate::io::plot::{encode_rgb_png, font, FONT, PALETTE};
 
 /// Width of the plot in pixels.
 pub const PLOT_WIDTH: u32 = 800;
@@ -18,18 +18,20 @@ pub const PLOT_WIDTH: u32 = 800;
 pub const PLOT_HEIGHT: u32 = 600;
 
 /// The line colour of a single-channel histogram.
-pub const GREY_CHANNEL_COLOUR: [u8; 3] = [31, 119, 180];
+pub const GREY_CHANNEL_COLOUR: [u8; 3] = {
+    let RGBColor(r, g, b) = PALETTE[0];
+    [r, g, b]
+};
 
-/// The line colour of channel `c` of a histogram with `channels` channels.
+/// The line colour of channel `c` of a histogram with `channels` channels: blue for a single
+/// channel, red, green and blue for RGB, grey for alpha ([`PALETTE`]).
 fn channel_colour(channels: usize, c: usize) -> RGBColor {
-    let [r, g, b] = match (channels, c) {
-        (1 | 2, 0) => GREY_CHANNEL_COLOUR,
-        (_, 0) => [214, 39, 40],
-        (_, 1) if channels >= 3 => [44, 160, 44],
-        (_, 2) => [31, 119, 180],
-        _ => [127, 127, 127],
-    };
-    RGBColor(r, g, b)
+    match (channels, c) {
+        (1 | 2, 0) | (_, 2) => PALETTE[0],
+        (_, 0) => PALETTE[1],
+        (_, 1) if channels >= 3 => PALETTE[2],
+        _ => PALETTE[7],
+    }
 }
 
 /// The names of the channels in the legend.

@@ -49,8 +49,8 @@ pub fn encode_rgb_png(
     Ok(png)
 }
 
-/// Line colours, in order of the series.
-const PALETTE: [RGBColor; 8] = [
+/// Line colours, in order of the series (the histogram plot's channel colours too).
+pub const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
